@@ -19,6 +19,23 @@ ur::RealtimeLayout layout_for(sim::ControllerSeries series) {
   return series == sim::ControllerSeries::e_series ? ur::RealtimeLayout::v5_9 : ur::RealtimeLayout::v3_5;
 }
 
+// Between the cycle and the simulator: reports a corrupted TCP x while `corrupt` is set.
+class CorruptingLink final : public ur::RobotLink {
+ public:
+  CorruptingLink(ur::RobotLink& inner, double tcp_x_m) : inner_(&inner), tcp_x_m_(tcp_x_m) {}
+  bool latest(ur::RobotState& out) const noexcept override {
+    const bool fresh = inner_->latest(out);
+    if (corrupt) out.tcp_pose[0] = tcp_x_m_;
+    return fresh;
+  }
+  ur::SendResult send(const ur::Command& command) noexcept override { return inner_->send(command); }
+  bool corrupt{false};
+
+ private:
+  ur::RobotLink* inner_;
+  double tcp_x_m_;
+};
+
 }  // namespace
 
 VirtualRunResult run_virtual(const device::SampleSource& operator_source, const VirtualRunConfig& config) {
@@ -28,7 +45,8 @@ VirtualRunResult run_virtual(const device::SampleSource& operator_source, const 
   sim::Controller controller(config.robot);
   sim::InProcessLink link(controller, layout_for(config.robot.series));
   const kinematics::Kinematics kinematics(kinematics::model(config.robot.model), config.robot.tcp_offset);
-  teleop::Teleoperator teleop(link, kinematics, config.teleop);
+  CorruptingLink corrupting(link, config.faults.corrupt_tcp_x_m);
+  teleop::Teleoperator teleop(corrupting, kinematics, config.teleop);
   telemetry::RunStatistics statistics(config.teleop.period_s);
 
   // Integer nanoseconds, so that the controller's and the control loop's ticks meet exactly.
@@ -68,6 +86,8 @@ VirtualRunResult run_virtual(const device::SampleSource& operator_source, const 
     if (crossed(f.reconnect_at_s, previous_s, now_s)) link.set_connected(true);
     if (crossed(f.protective_stop_at_s, previous_s, now_s)) controller.model().trigger_protective_stop();
     if (crossed(f.unlock_at_s, previous_s, now_s)) controller.model().unlock_protective_stop();
+    if (crossed(f.corrupt_state_at_s, previous_s, now_s)) corrupting.corrupt = true;
+    if (crossed(f.corrupt_state_until_s, previous_s, now_s)) corrupting.corrupt = false;
     previous_s = now_s;
 
     if (!device_stalled) {

@@ -17,6 +17,10 @@ void RunStatistics::add(const CycleRecord& r, bool engaged) noexcept {
   cycle_time_.record_ns(runtime::s_to_ns(r.cycle_time_s));
   if (r.command_kind != 255) ++commands_;
   if (r.correction) ++corrections_;
+  for (std::size_t bit = 0; bit < flag_cycles_.size(); ++bit) {
+    if ((r.mapping_flags >> bit) & 1U) ++flag_cycles_[bit];
+  }
+  if (r.state < state_cycles_.size()) ++state_cycles_[r.state];
   if (r.command_kind != 255 && r.send_status > 1) ++send_failures_;  // not sent or queued
 
   if (engaged) {
@@ -66,6 +70,8 @@ RunSummary RunStatistics::summary() const noexcept {
   s.peak_tcp_acceleration_mps2 = peak_acceleration_;
   s.commands_sent = commands_;
   s.corrections = corrections_;
+  s.flag_cycles = flag_cycles_;
+  s.state_cycles = state_cycles_;
   s.send_failures = send_failures_;
   s.telemetry_dropped = dropped_;
   return s;

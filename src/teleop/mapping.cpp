@@ -55,11 +55,39 @@ Vec3 limited_velocity(const Vec3& offset, const Vec3& wanted_velocity, const Vec
 
 }  // namespace
 
+std::size_t describe_flags(std::uint32_t flags, char* out, std::size_t capacity) noexcept {
+  static constexpr struct {
+    std::uint32_t flag;
+    const char* name;
+  } kNames[] = {{kWorkspaceClamped, "workspace"},        {kSpeedLimited, "speed"},
+                {kAccelerationLimited, "acceleration"},  {kUnreachable, "unreachable"},
+                {kSingularitySlowdown, "near-singularity"}, {kSingularityStop, "singularity-stop"},
+                {kInvalidSample, "invalid-sample"},      {kJointSpeedLimited, "joint-speed"},
+                {kJointAccelerationLimited, "joint-acceleration"}, {kOutsideWorkspace, "outside-workspace"},
+                {kCommandLimited, "command-limited"},    {kImplausibleState, "implausible-state"}};
+  std::size_t n = 0;
+  if (capacity == 0) return 0;
+  for (const auto& entry : kNames) {
+    if ((flags & entry.flag) == 0) continue;
+    for (const char* c = n > 0 ? "," : ""; *c != '\0' && n + 1 < capacity; ++c) out[n++] = *c;
+    for (const char* c = entry.name; *c != '\0' && n + 1 < capacity; ++c) out[n++] = *c;
+  }
+  out[n] = '\0';
+  return n;
+}
+
 Mapping::Mapping(const MappingConfig& config, const kinematics::Kinematics& kinematics)
     : config_(config),
       kinematics_(&kinematics),
+      joint_limits_(joint_limits_of(kinematics.model(), config.limits.joint_speed_fraction * kTargetJointShare,
+                                    config.limits.joint_acceleration_radps2)),
       position_filter_(config.filter_cutoff_hz > 0.0 ? config.filter_cutoff_hz : 1.0),
       rotation_filter_(config.filter_cutoff_hz > 0.0 ? config.filter_cutoff_hz : 1.0) {}
+
+void Mapping::widen_workspace_to(const Vec3& position_m) {
+  box_min_ = config_.workspace.min_m.cwiseMin(position_m);
+  box_max_ = config_.workspace.max_m.cwiseMax(position_m);
+}
 
 void Mapping::reset() {
   started_ = false;
@@ -128,11 +156,12 @@ Pose Mapping::rate_target(const device::DeviceSample& sample, double dt_s) const
 
 void Mapping::limit(const Pose& wanted_in, const math::JointVector& robot_q, double dt_s, MappingOutput& out) {
   Pose wanted = wanted_in;
-  const Vec3 clamped = wanted.position_m.cwiseMax(config_.workspace.min_m).cwiseMin(config_.workspace.max_m);
+  const Vec3 clamped = wanted.position_m.cwiseMax(box_min_).cwiseMin(box_max_);
   if (clamped != wanted.position_m) {
     out.flags |= kWorkspaceClamped;
     wanted.position_m = clamped;
   }
+  if (box_min_ != config_.workspace.min_m || box_max_ != config_.workspace.max_m) out.flags |= kOutsideWorkspace;
 
   const MotionLimits& lim = config_.limits;
   const Vec3 wanted_velocity = (wanted.position_m - wanted_previous_.position_m) / dt_s;
@@ -149,9 +178,11 @@ void Mapping::limit(const Pose& wanted_in, const math::JointVector& robot_q, dou
   Pose candidate = math::integrate_twist(target_, velocity, dt_s);
 
   if (config_.check_reachability) {
+    math::JointVector q_target{};
     const auto q_next = kinematics_->inverse_nearest(candidate, target_q_);
     if (!q_next) {
       target_twist_ = {};
+      target_qd_ = {};
       out = hold(out, kUnreachable);
       return;
     }
@@ -165,6 +196,7 @@ void Mapping::limit(const Pose& wanted_in, const math::JointVector& robot_q, dou
       const double scale = std::clamp((stop - c_next) / (stop - slow), 0.0, 1.0);
       if (scale <= kMinimumSingularityScale) {
         target_twist_ = {};
+        target_qd_ = {};
         out = hold(out, kSingularityStop);
         return;
       }
@@ -174,16 +206,46 @@ void Mapping::limit(const Pose& wanted_in, const math::JointVector& robot_q, dou
       const auto q_scaled = kinematics_->inverse_nearest(candidate, target_q_);
       if (!q_scaled) {
         target_twist_ = {};
+        target_qd_ = {};
         out = hold(out, kUnreachable);
         return;
       }
-      target_q_ = *q_scaled;
+      q_target = *q_scaled;
     } else {
-      target_q_ = *q_next;
+      q_target = *q_next;
     }
+    // Joint speed and acceleration, through the IK: slow the whole motion down until every
+    // joint keeps to its limits (this is what stops a motion short of a singularity).
+    math::JointVector qd{};
+    for (std::size_t i = 0; i < 6; ++i) qd[i] = (q_target[i] - target_q_[i]) / dt_s;
+    const JointScale js = joint_velocity_scale(qd, target_qd_, joint_limits_, dt_s);
+    if (js.scale < 1.0) {
+      out.flags |= js.speed_limited ? kJointSpeedLimited : kJointAccelerationLimited;
+      if (js.scale <= kMinimumSingularityScale) {
+        target_twist_ = {};
+        target_qd_ = {};
+        out = hold(out, kSingularityStop);
+        return;
+      }
+      velocity = velocity * js.scale;
+      candidate = math::integrate_twist(target_, velocity, dt_s);
+      const auto q_slowed = kinematics_->inverse_nearest(candidate, target_q_);
+      if (!q_slowed) {
+        target_twist_ = {};
+        target_qd_ = {};
+        out = hold(out, kUnreachable);
+        return;
+      }
+      q_target = *q_slowed;
+    }
+    for (std::size_t i = 0; i < 6; ++i) target_qd_[i] = (q_target[i] - target_q_[i]) / dt_s;
+    target_q_ = q_target;
   }
   target_ = candidate;
   target_twist_ = velocity;
+  // Once the target has moved back toward the box, the widened bound follows it in.
+  box_min_ = box_min_.cwiseMax(config_.workspace.min_m.cwiseMin(target_.position_m));
+  box_max_ = box_max_.cwiseMin(config_.workspace.max_m.cwiseMax(target_.position_m));
   out.target = target_;
   out.target_twist = target_twist_;
 }
@@ -194,7 +256,9 @@ MappingOutput Mapping::step(const device::DeviceSample& sample, device::DeviceKi
   if (!started_) {
     target_ = robot_tcp;
     target_q_ = robot_q;
+    target_qd_ = {};
     target_twist_ = {};
+    widen_workspace_to(robot_tcp.position_m);
     wanted_previous_ = robot_tcp;
     locked_rotation_ = robot_tcp.rotation;
     started_ = true;
@@ -204,6 +268,7 @@ MappingOutput Mapping::step(const device::DeviceSample& sample, device::DeviceKi
   if (!(dt_s > 0.0) || !std::isfinite(dt_s) || !sample.valid || !finite_pose(sample.pose) ||
       !sample.twist.vector().allFinite() || !finite_pose(robot_tcp) || !math::all_finite(robot_q)) {
     target_twist_ = {};
+    target_qd_ = {};
     out.engaged = engaged_;
     return hold(out, kInvalidSample);
   }
@@ -213,6 +278,7 @@ MappingOutput Mapping::step(const device::DeviceSample& sample, device::DeviceKi
     out.just_disengaged = engaged_;
     engaged_ = false;
     target_twist_ = {};
+    target_qd_ = {};
     return hold(out, 0);
   }
   if (!engaged_) {
@@ -223,7 +289,9 @@ MappingOutput Mapping::step(const device::DeviceSample& sample, device::DeviceKi
     robot_anchor_ = robot_tcp;
     target_ = robot_tcp;
     target_q_ = robot_q;
+    target_qd_ = {};
     target_twist_ = {};
+    widen_workspace_to(robot_tcp.position_m);
     wanted_previous_ = robot_tcp;
     device_position_rest_ = sample.pose.position_m;
     device_rotation_rest_ = sample.pose.rotation;

@@ -47,7 +47,9 @@ Teleoperator::Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& ki
       kinematics_(&kinematics),
       config_(config),
       mapping_(config.mapping, kinematics),
-      controller_(make_controller(config.controller, config.controller_config, config.mapping.limits, kinematics)) {}
+      controller_(make_controller(config.controller, config.controller_config, config.mapping.limits, kinematics)),
+      guard_(kinematics, config.mapping.limits),
+      state_check_(kinematics, config.state_check) {}
 
 bool Teleoperator::send(const ur::Command& command, CycleResult& result) noexcept {
   const ur::SendResult sent = link_->send(command);
@@ -69,6 +71,7 @@ void Teleoperator::halt(SupervisorState reason, CycleResult& result) noexcept {
   }
   mapping_.reset();
   controller_->reset();
+  guard_.reset();
   state_ = reason;
   result.state = reason;
   result.record.state = static_cast<std::uint8_t>(reason);
@@ -115,6 +118,12 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   result.safety_mode = robot_.safety_mode;
   if (!finite_robot_state(robot_)) {
     halt(SupervisorState::invalid_input, result);
+    return result;
+  }
+  if (const StateVerdict verdict = state_check_.check(robot_); verdict != StateVerdict::plausible) {
+    last_implausible_ = describe(verdict);
+    halt(SupervisorState::invalid_input, result);
+    rec.mapping_flags |= kImplausibleState;
     return result;
   }
   if (!fresh) {
@@ -165,6 +174,7 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   }
   if (!mapped.engaged) {
     if (moving_ && send(ur::Command::stopl(config_.stop_acceleration_mps2), result)) moving_ = false;
+    guard_.reset();
     was_engaged_ = was_engaged_ || mapped.just_disengaged;
     state_ = SupervisorState::idle;
     result.state = state_;
@@ -183,11 +193,16 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   in.q = robot_.q;
   in.tcp = tcp;
   in.tcp_twist = twist_of(robot_.tcp_twist);
+  if (mapped.just_engaged) guard_.reset();
   const ControlOutput out = controller_->step(in);
   result.correction = out.correction;
   rec.correction = out.correction;
-  if (out.command) {
-    if (!send(*out.command, result) && result.send_status == ur::SendStatus::invalid_command) {
+  // Whatever the controller asks for, the guard keeps it within the speed and joint limits.
+  const GuardedCommand guarded =
+      out.command ? guard_.limit(*out.command, robot_.q, robot_.qd, config_.period_s) : GuardedCommand{};
+  rec.mapping_flags |= guarded.flags;
+  if (guarded.command) {
+    if (!send(*guarded.command, result) && result.send_status == ur::SendStatus::invalid_command) {
       halt(SupervisorState::invalid_input, result);
       return result;
     }

@@ -20,6 +20,8 @@ struct MappingFixture : ::testing::Test {
     // Generous limits: these tests are about the mapping itself; the limits have their own.
     config.limits.linear_acceleration_mps2 = 1000.0;
     config.limits.angular_acceleration_radps2 = 1000.0;
+    config.limits.joint_speed_fraction = 1000.0;
+    config.limits.joint_acceleration_radps2 = 1e6;
   }
   math::Pose home = ur10().forward(kHomeQ);
   MappingConfig config;
@@ -212,6 +214,67 @@ TEST_F(MappingFixture, SlowsDownAndStopsApproachingAWristSingularity) {
   EXPECT_TRUE(seen & kSingularitySlowdown);
   EXPECT_TRUE(out.flags & kSingularityStop);
   EXPECT_GT(robot_q[4], 0.1);  // it stopped short of the singularity
+}
+
+// Issue 10, item 1: the arm 0.188 m beyond the box's x minimum and the hand still. The box used
+// to pull the target to its edge on engage, moving the arm by itself.
+TEST_F(MappingFixture, EngagingOutsideTheWorkspaceHoldsTheArmWhereItIs) {
+  config.workspace.min_m = home.position_m + math::Vec3(0.188, -1, -1);
+  config.workspace.max_m = home.position_m + math::Vec3(0.688, 1, 1);
+  Mapping mapping(config, ur10());
+  MappingOutput out;
+  for (int k = 0; k < 200; ++k) {
+    out = mapping.step(sample_at({0, 0, 0}), device::DeviceKind::kAbsolute, home, kHomeQ, kDt);
+    ASSERT_LT(math::position_distance(out.target, home), 1e-12) << k;
+  }
+  EXPECT_TRUE(out.flags & kOutsideWorkspace);
+  // Moving further out is refused; moving back in is allowed, and the box follows the target in.
+  for (int k = 1; k <= 50; ++k) {
+    out = mapping.step(sample_at({-0.0002 * k, 0, 0}), device::DeviceKind::kAbsolute, home, kHomeQ, kDt);
+    ASSERT_GE(out.target.position_m.x(), home.position_m.x() - 1e-12) << k;
+  }
+  MappingOutput in;
+  for (int k = 1; k <= 500; ++k) {
+    in = mapping.step(sample_at({0.0004 * k, 0, 0}), device::DeviceKind::kAbsolute, out.target, kHomeQ, kDt);
+  }
+  const double inward = in.target.position_m.x();
+  EXPECT_GT(inward, home.position_m.x() + 0.1);
+  for (int k = 1; k <= 300; ++k) {
+    out = mapping.step(sample_at({0.2 - 0.001 * k, 0, 0}), device::DeviceKind::kAbsolute, in.target, kHomeQ, kDt);
+    ASSERT_GE(out.target.position_m.x(), config.workspace.min_m.x() - 1e-9) << k;  // the real box again
+  }
+}
+
+// Issue 10, item 2: with the real joint limits, a slow turn of the wrist toward its singularity
+// asks ever faster joint speeds for the same TCP motion; the target keeps every joint under its
+// share of the limit, and stops short.
+TEST_F(MappingFixture, TargetJointSpeedsStayUnderTheLimitsNearASingularity) {
+  config.limits = MotionLimits{};
+  config.workspace.min_m = math::Vec3::Constant(-10);
+  config.workspace.max_m = math::Vec3::Constant(10);
+  const math::JointVector q0{0.0, -1.6, 1.6, -1.6, 0.6, 0.0};
+  const math::Pose start = ur10().forward(q0);
+  Mapping mapping(config, ur10());
+  mapping.step(sample_at({0, 0, 0}), device::DeviceKind::kAbsolute, start, q0, kDt);
+  const auto& model = ur10().model();
+  std::uint32_t seen = 0;
+  math::JointVector q = q0;
+  for (int k = 1; k <= 1500; ++k) {
+    // The hand turns about the TCP's own axis that wrist 2 turns, at 0.3 rad/s, past the singularity.
+    const math::Mat3 turn = math::exp_so3(math::Vec3(0, 0, 0) + start.rotation * math::Vec3(0, 0.3 * k * kDt, 0));
+    const MappingOutput out = mapping.step(sample_at({0, 0, 0}, turn), device::DeviceKind::kAbsolute, start, q, kDt);
+    seen |= out.flags;
+    const auto next = ur10().inverse_nearest(out.target, q);
+    ASSERT_TRUE(next) << k;
+    for (std::size_t j = 0; j < 6; ++j) {
+      ASSERT_LE(std::abs((*next)[j] - q[j]) / kDt,
+                model.qd_max_radps[j] * config.limits.joint_speed_fraction * kTargetJointShare * (1 + 1e-6) + 1e-9)
+          << "cycle " << k << " joint " << j;
+    }
+    q = *next;
+  }
+  EXPECT_TRUE(seen & (kJointSpeedLimited | kJointAccelerationLimited | kSingularitySlowdown));
+  EXPECT_LT(ur10().condition_number(q), kinematics::kSingularityStopCondition + 0.5);
 }
 
 }  // namespace

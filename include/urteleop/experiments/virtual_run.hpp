@@ -22,6 +22,11 @@ struct VirtualFaults {
   double reconnect_at_s{-1.0};
   double protective_stop_at_s{-1.0};   // the controller raises a protective stop
   double unlock_at_s{-1.0};            // ... and it is unlocked (as from the dashboard)
+  /// Between these times the state the control cycle reads reports TCP x = corrupt_tcp_x_m
+  /// (a proxy corrupting realtime packets): the arm itself is where it is.
+  double corrupt_state_at_s{-1.0};
+  double corrupt_state_until_s{-1.0};
+  double corrupt_tcp_x_m{50.0};
 };
 
 struct VirtualRunConfig {

@@ -5,6 +5,7 @@
 #include "urteleop/runtime/timing_stats.hpp"
 #include "urteleop/telemetry/record.hpp"
 
+#include <array>
 #include <cstdint>
 
 namespace urteleop::telemetry {
@@ -33,6 +34,11 @@ struct RunSummary {
   std::uint64_t corrections{0};
   std::uint64_t send_failures{0};
   std::uint64_t telemetry_dropped{0};
+  /// Cycles with each bit of CycleRecord::mapping_flags set (bit k at index k): how often the
+  /// limits, the guard or the state check held the motion back, and why.
+  std::array<std::uint64_t, 32> flag_cycles{};
+  /// Cycles whose state (CycleRecord::state) was each supervisor state, by its number.
+  std::array<std::uint64_t, 16> state_cycles{};
 };
 
 class RunStatistics {
@@ -61,6 +67,8 @@ class RunStatistics {
   std::uint64_t commands_{0};
   std::uint64_t corrections_{0};
   std::uint64_t send_failures_{0};
+  std::array<std::uint64_t, 32> flag_cycles_{};
+  std::array<std::uint64_t, 16> state_cycles_{};
   double first_time_s_{0.0};
   double last_time_s_{0.0};
   double sum_sq_error_m_{0.0};

@@ -69,9 +69,9 @@ struct ControllerConfig {
   // Feedback.
   double position_gain_per_s{6.0};
   double rotation_gain_per_s{6.0};
-  /// Speed caps on the commanded twist: the mapping's limits times this headroom, so that
-  /// feedback can still catch up with a target moving at the limit.
-  double speed_headroom{1.5};
+  /// Speed caps on the commanded twist: the mapping's limits times this factor, in (0, 1]. No
+  /// command leaves faster than the limits whatever this says: the command guard clamps it.
+  double speed_headroom{1.0};
 
   // Servo.
   double servo_lookahead_s{0.1};

@@ -7,7 +7,9 @@
 #include "urteleop/kinematics/kinematics.hpp"
 #include "urteleop/math/filters.hpp"
 #include "urteleop/math/pose.hpp"
+#include "urteleop/teleop/joint_limits.hpp"
 
+#include <cstddef>
 #include <cstdint>
 
 namespace urteleop::teleop {
@@ -23,7 +25,9 @@ enum class OrientationMode : std::uint8_t {
   locked,         // the TCP keeps the orientation it had when teleoperation started
 };
 
-/// Axis-aligned box in the robot base frame that the target may not leave.
+/// Axis-aligned box in the robot base frame that the target may not leave. When the arm is
+/// outside it on engage, the box is widened to where the arm is (per axis) and narrows again as
+/// the target moves in: engaging never moves the arm, and it can only move back toward the box.
 struct Workspace {
   Vec3 min_m{Vec3::Constant(-1.5)};
   Vec3 max_m{Vec3::Constant(1.5)};
@@ -35,7 +39,17 @@ struct MotionLimits {
   double angular_speed_radps{1.0};
   double linear_acceleration_mps2{1.5};
   double angular_acceleration_radps2{6.0};
+  /// Commands keep every joint under this fraction of the model's joint speed limit (computed
+  /// through the Jacobian before sending); the target keeps to kTargetJointShare of that, which
+  /// leaves room for feedback. Near a singularity this slows the motion and stops it short.
+  double joint_speed_fraction{0.8};
+  /// Joint acceleration limit of the target and of the commands (rad/s², assumed: above what
+  /// the Cartesian limits need away from singularities, far below what the joints can do).
+  double joint_acceleration_radps2{10.0};
 };
+
+/// The share of the command's joint speed limit that the target may use.
+inline constexpr double kTargetJointShare = 0.8;
 
 struct MappingConfig {
   /// Robot displacement per device displacement (rotation is never scaled).
@@ -69,7 +83,16 @@ enum MappingFlag : std::uint32_t {
   kSingularitySlowdown = 1U << 4,  // condition number past the slow-down threshold
   kSingularityStop = 1U << 5,      // past the stop threshold while approaching: held still
   kInvalidSample = 1U << 6,        // a non-finite or invalid device sample: held still
+  kJointSpeedLimited = 1U << 7,    // slowed to keep a joint under its speed limit
+  kJointAccelerationLimited = 1U << 8,  // slowed to keep a joint under the acceleration limit
+  kOutsideWorkspace = 1U << 9,     // the arm was outside the box on engage: the box is widened
+  kCommandLimited = 1U << 10,      // the command guard reduced the controller's command
+  kImplausibleState = 1U << 11,    // the robot state contradicts itself or the last one
 };
+
+/// Short names of the flags set in `flags`, for status lines ("speed,joint-speed").
+/// Writes into `out` (no allocation); returns the length written.
+std::size_t describe_flags(std::uint32_t flags, char* out, std::size_t capacity) noexcept;
 
 struct MappingOutput {
   bool engaged{false};
@@ -99,6 +122,7 @@ class Mapping {
 
  private:
   MappingOutput hold(MappingOutput out, std::uint32_t flag) const;
+  void widen_workspace_to(const Vec3& position_m);
   Pose absolute_target(const device::DeviceSample& sample, double dt_s);
   Pose rate_target(const device::DeviceSample& sample, double dt_s) const;
   void limit(const Pose& wanted, const math::JointVector& robot_q, double dt_s, MappingOutput& out);
@@ -122,6 +146,11 @@ class Mapping {
   Pose target_;
   Twist target_twist_;
   math::JointVector target_q_{};
+  math::JointVector target_qd_{};  // the target's joint velocity (acceleration limit)
+  JointLimits joint_limits_;
+  // The workspace in effect: the configured box, widened to where the arm was on engage.
+  Vec3 box_min_{Vec3::Zero()};
+  Vec3 box_max_{Vec3::Zero()};
 };
 
 }  // namespace urteleop::teleop

@@ -6,8 +6,10 @@
 
 #include "urteleop/device/input_device.hpp"
 #include "urteleop/kinematics/kinematics.hpp"
+#include "urteleop/teleop/command_guard.hpp"
 #include "urteleop/teleop/controller.hpp"
 #include "urteleop/teleop/mapping.hpp"
+#include "urteleop/teleop/state_check.hpp"
 #include "urteleop/telemetry/record.hpp"
 #include "urteleop/ur/robot_link.hpp"
 
@@ -25,7 +27,7 @@ enum class SupervisorState : std::uint8_t {
   device_stale,       // the device stopped producing: stopped, waits for the operator
   robot_stale,        // robot state stopped arriving: stopped, no motion commands
   robot_not_ready,    // protective stop, or the robot is not running: paused
-  invalid_input,      // a non-finite number from the device or the robot: stopped
+  invalid_input,      // a non-finite number from the device, or an implausible robot state: stopped
   stopped,            // stop() was called: nothing more is sent but stopl
 };
 std::string_view to_string(SupervisorState state);
@@ -44,6 +46,8 @@ struct TeleoperatorConfig {
   ControllerConfig controller_config{};
   /// stopl deceleration on a fault, on clutch release and on exit (m/s²).
   double stop_acceleration_mps2{2.0};
+  /// What makes a robot state implausible (an implausible state stops the arm like a NaN).
+  StateCheckConfig state_check{};
 };
 
 struct CycleResult {
@@ -75,6 +79,9 @@ class Teleoperator {
   /// fault. With a clutch, releasing and pressing it again does the same.
   void rearm() noexcept { rearm_requested_ = true; }
 
+  /// Why the last implausible robot state was refused (nullptr: none so far).
+  const char* last_implausible_reason() const noexcept { return last_implausible_; }
+
  private:
   bool send(const ur::Command& command, CycleResult& result) noexcept;
   void halt(SupervisorState reason, CycleResult& result) noexcept;
@@ -84,6 +91,9 @@ class Teleoperator {
   TeleoperatorConfig config_;
   Mapping mapping_;
   std::unique_ptr<Controller> controller_;
+  CommandGuard guard_;
+  StateCheck state_check_;
+  const char* last_implausible_{nullptr};
   SupervisorState state_{SupervisorState::waiting_for_robot};
   bool moving_{false};          // a motion command went out since the last stopl
   bool fault_latched_{false};   // a fault happened: wait for the operator to re-engage
