@@ -2,6 +2,10 @@
 // (a capture of one stream). A malformed packet is reported with its index and offset and
 // skipped by its length field (or, when the length itself is implausible, by scanning to the
 // next plausible header); the rest is still decoded and the exit status is 1.
+//
+// Everything streams: the file goes through the framer's fixed buffer one chunk at a time and
+// each packet is printed (text or one JSON array element) before the next is read, so memory
+// stays bounded whatever the size of the capture.
 
 #include "command.hpp"
 
@@ -12,13 +16,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <iterator>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace urteleop::app {
@@ -31,12 +36,6 @@ struct DecodeOptions {
   std::string file{};
   bool json{false};
 };
-
-std::vector<std::uint8_t> read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open '" + path + "'");
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 template <typename T, std::size_t N>
 Json json_array(const std::array<T, N>& values) {
@@ -68,45 +67,112 @@ std::string pose_text(const std::array<double, 6>& pose) {
 
 std::string joints_deg(const std::array<double, 6>& q) { return numbers(q.data(), 6, kDegPerRad, 3); }
 
-// Walks the file packet by packet through the same framer the live clients use.
+// Writes `{"packets": [...]}` one element at a time, laid out exactly as dump(2) of the whole
+// document would be (the format decode always printed), without ever holding the document.
+class JsonPacketStream {
+ public:
+  explicit JsonPacketStream(std::FILE* out) : out_{out} {}
+
+  void write(const Json& packet) {
+    put(count_ == 0 ? "{\n  \"packets\": [\n" : ",\n");
+    ++count_;
+    // Invalid UTF-8 in a robot's text becomes U+FFFD rather than aborting a long decode.
+    const std::string text = packet.dump(2, ' ', false, Json::error_handler_t::replace);
+    // Nest the element two levels deep; JSON strings hold no raw newline, so every '\n' is
+    // layout.
+    std::string_view rest = text;
+    for (;;) {
+      put(kElementIndent);
+      const std::size_t newline = rest.find('\n');
+      if (newline == std::string_view::npos) break;
+      put(rest.substr(0, newline + 1));
+      rest.remove_prefix(newline + 1);
+    }
+    put(rest);
+  }
+
+  void finish() { put(count_ == 0 ? "{\n  \"packets\": []\n}\n" : "\n  ]\n}\n"); }
+
+ private:
+  static constexpr std::string_view kElementIndent = "    ";
+  void put(std::string_view s) { std::fwrite(s.data(), 1, s.size(), out_); }
+
+  std::FILE* out_;
+  std::size_t count_{0};
+};
+
 struct Report {
-  Json packets = Json::array();
+  std::unique_ptr<JsonPacketStream> json{};  // null for text output
   int errors{0};
-  bool json{false};
+
+  void packet(const Json& j) { json->write(j); }
 
   void error(std::size_t index, std::size_t packet_offset, const ur::WireError& e, bool absolute) {
     const std::size_t at = absolute ? e.offset : packet_offset + e.offset;
+    // Everything decoded before the bad packet is out before the message about it.
+    std::fflush(stdout);
     std::fprintf(stderr, "urteleop decode: packet %zu at offset %zu: %.*s (byte %zu)\n", index,
                  packet_offset, static_cast<int>(e.what.size()), e.what.data(), at);
     if (json) {
-      packets.push_back(Json{{"index", index},
-                             {"offset", packet_offset},
-                             {"error", std::string(e.what)},
-                             {"error_offset", at}});
+      json->write(Json{{"index", index},
+                       {"offset", packet_offset},
+                       {"error", std::string(e.what)},
+                       {"error_offset", at}});
     }
     ++errors;
   }
 };
 
+struct CloseFile {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+
+// An open capture file and its name for messages.
+struct Capture {
+  std::FILE* file;
+  std::string path;
+};
+
+// Walks the file packet by packet through the same framer the live clients use, reading it in
+// chunks straight into the framer's fixed buffer: nothing but that buffer holds file bytes.
+// Throws (after the packets before it were handed out) when the file cannot be read.
 template <typename OnPacket>
-void for_each_packet(const std::vector<std::uint8_t>& bytes, ur::StreamFramer::Protocol protocol,
-                     Report& report, OnPacket&& on_packet) {
+void for_each_packet(const Capture& capture, ur::StreamFramer::Protocol protocol, Report& report,
+                     OnPacket&& on_packet) {
   auto framer = std::make_unique<ur::StreamFramer>(protocol);
-  std::size_t fed = 0;
+  bool at_end = false;
+  // Set while a resync ran out of buffered bytes: the next chunk may continue the same garbage,
+  // which is still the one error already reported, so the result does not depend on chunking.
+  bool resyncing = false;
   std::size_t index = 0;
   for (;;) {
-    fed += framer->push(ur::Bytes{bytes}.subspan(fed));
+    if (std::ferror(stdout)) return;  // the output is gone; the caller reports it
     const ur::FramerOutput out = framer->next();
     if (out.event == ur::FramerEvent::packet) {
+      resyncing = false;
       on_packet(index++, out.stream_offset, out.packet);
       continue;
     }
     if (out.event == ur::FramerEvent::error) {
-      report.error(index++, out.stream_offset, out.error, true);
+      if (!resyncing) report.error(index++, out.stream_offset, out.error, true);
       framer->resync();
+      resyncing = framer->buffered() < framer->length_field_size();
       continue;
     }
-    if (fed < bytes.size()) continue;  // need more and there is more
+    if (!at_end) {
+      const ur::MutableBytes area = framer->write_area();
+      const std::size_t n = std::fread(area.data(), 1, area.size(), capture.file);
+      framer->commit(n);
+      if (n < area.size()) {
+        if (std::ferror(capture.file)) {
+          throw std::runtime_error("cannot read '" + capture.path + "' at byte " +
+                                   std::to_string(framer->stream_offset() + framer->buffered()) +
+                                   ": " + std::strerror(errno));
+        }
+        at_end = true;
+      }
+      continue;
+    }
     if (framer->buffered() > 0) {
       report.error(index, framer->stream_offset(),
                    {"truncated packet at the end of the file", framer->stream_offset()}, true);
@@ -197,16 +263,16 @@ void print_realtime(std::size_t index, std::size_t offset, const ur::RealtimeSta
   }
 }
 
-int run_realtime(const std::vector<std::uint8_t>& bytes, Report& report) {
+int run_realtime(const Capture& capture, Report& report) {
   ur::RealtimeState state;
-  for_each_packet(bytes, ur::StreamFramer::Protocol::realtime, report,
+  for_each_packet(capture, ur::StreamFramer::Protocol::realtime, report,
                   [&](std::size_t index, std::size_t offset, ur::Bytes packet) {
                     if (ur::Status s = ur::decode_realtime(packet, state); !s) {
                       report.error(index, offset, s.error(), false);
                       return;
                     }
                     if (report.json) {
-                      report.packets.push_back(realtime_json(state, packet.size()));
+                      report.packet(realtime_json(state, packet.size()));
                     } else {
                       print_realtime(index, offset, state);
                     }
@@ -396,9 +462,9 @@ void print_robot_message(std::size_t index, std::size_t offset, const ur::RobotM
   }
 }
 
-int run_primary(const std::vector<std::uint8_t>& bytes, Report& report) {
+int run_primary(const Capture& capture, Report& report) {
   auto state = std::make_unique<ur::RobotStatePacket>();
-  for_each_packet(bytes, ur::StreamFramer::Protocol::primary, report,
+  for_each_packet(capture, ur::StreamFramer::Protocol::primary, report,
                   [&](std::size_t index, std::size_t offset, ur::Bytes packet) {
                     const std::uint8_t type = packet.size() > 4 ? packet[4] : 0;
                     if (type == static_cast<std::uint8_t>(ur::PrimaryPacketType::robot_state)) {
@@ -406,7 +472,7 @@ int run_primary(const std::vector<std::uint8_t>& bytes, Report& report) {
                         return report.error(index, offset, s.error(), false);
                       }
                       if (report.json) {
-                        report.packets.push_back(robot_state_json(*state, packet.size()));
+                        report.packet(robot_state_json(*state, packet.size()));
                       } else {
                         print_robot_state(index, offset, *state, packet.size());
                       }
@@ -416,12 +482,12 @@ int run_primary(const std::vector<std::uint8_t>& bytes, Report& report) {
                         return report.error(index, offset, s.error(), false);
                       }
                       if (report.json) {
-                        report.packets.push_back(robot_message_json(m, packet.size()));
+                        report.packet(robot_message_json(m, packet.size()));
                       } else {
                         print_robot_message(index, offset, m, packet.size());
                       }
                     } else if (report.json) {
-                      report.packets.push_back(Json{{"type", type}, {"length", packet.size()}});
+                      report.packet(Json{{"type", type}, {"length", packet.size()}});
                     } else {
                       std::printf("packet %zu  offset %zu  type %u (%zu bytes, not decoded)\n", index,
                                   offset, type, packet.size());
@@ -434,12 +500,12 @@ int run_primary(const std::vector<std::uint8_t>& bytes, Report& report) {
 
 // A capture holds one direction or both; requests and replies share type bytes, so the shape
 // of the payload tells them apart where it must (setup: a reply's text is a list of type names).
-int run_rtde(const std::vector<std::uint8_t>& bytes, Report& report) {
+int run_rtde(const Capture& capture, Report& report) {
   std::uint16_t protocol = ur::kRtdeProtocolV2;
   auto output_recipe = std::make_unique<ur::RtdeRecipe>();
   bool have_recipe = false;
   auto data = std::make_unique<ur::RtdeDataPackage>();
-  for_each_packet(bytes, ur::StreamFramer::Protocol::rtde, report,
+  for_each_packet(capture, ur::StreamFramer::Protocol::rtde, report,
                   [&](std::size_t index, std::size_t offset, ur::Bytes packet) {
     ur::Bytes payload;
     const auto header = ur::decode_rtde_header(packet, &payload);
@@ -573,7 +639,7 @@ int run_rtde(const std::vector<std::uint8_t>& bytes, Report& report) {
       }
     }
     if (report.json) {
-      report.packets.push_back(j);
+      report.packet(j);
     } else {
       std::printf("packet %zu  offset %zu  %s %s (%zu bytes)%s%s\n", index, offset,
                   std::string(ur::to_string(header->type)).c_str(),
@@ -597,17 +663,32 @@ Runner setup_decode(CLI::App& top) {
     subs.push_back(sub);
   }
   return [options, subs]() {
-    const std::vector<std::uint8_t> bytes = read_file(options->file);
-    Report report;
-    report.json = options->json;
-    if (subs[0]->parsed()) {
-      run_realtime(bytes, report);
-    } else if (subs[1]->parsed()) {
-      run_primary(bytes, report);
-    } else {
-      run_rtde(bytes, report);
+    const std::unique_ptr<std::FILE, CloseFile> file{std::fopen(options->file.c_str(), "rb")};
+    if (!file) {
+      throw std::runtime_error("cannot open '" + options->file + "': " + std::strerror(errno));
     }
-    if (options->json) std::printf("%s\n", Json{{"packets", report.packets}}.dump(2).c_str());
+    const Capture capture{file.get(), options->file};
+    Report report;
+    if (options->json) report.json = std::make_unique<JsonPacketStream>(stdout);
+    try {
+      if (subs[0]->parsed()) {
+        run_realtime(capture, report);
+      } else if (subs[1]->parsed()) {
+        run_primary(capture, report);
+      } else {
+        run_rtde(capture, report);
+      }
+    } catch (const std::exception&) {
+      // A read failure part-way: what was decoded stays a complete document, then the error.
+      if (report.json) report.json->finish();
+      std::fflush(stdout);
+      throw;
+    }
+    if (report.json) report.json->finish();
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      std::fprintf(stderr, "urteleop decode: error: cannot write the output: %s\n", std::strerror(errno));
+      return static_cast<int>(kExitFailure);
+    }
     if (report.errors > 0) {
       std::fprintf(stderr, "urteleop decode: %d malformed packet%s\n", report.errors,
                    report.errors == 1 ? "" : "s");
