@@ -10,11 +10,17 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
@@ -187,6 +193,29 @@ TEST(DecodeCli, RealtimeGarbageBetweenPacketsIsSkippedByResync) {
   EXPECT_EQ(j["packets"][2]["length"], 1108);
 }
 
+TEST(DecodeCli, GarbageLongerThanOneReadChunkIsOneError) {
+  using namespace urteleop::ur;
+  Bytes one(kMaxRealtimePacketLength);
+  const auto n = encode_realtime(RealtimeState{}, RealtimeLayout::v3_5, one);
+  ASSERT_TRUE(n.ok());
+  one.resize(*n);
+  // 0xFF... is never a plausible length; 200 KB spans several of the framer's 64 KiB chunks.
+  Bytes stream = one;
+  stream.insert(stream.end(), 200'000, 0xFF);
+  stream.insert(stream.end(), one.begin(), one.end());
+  const TempFile file(stream);
+  const auto r = run_cli("decode realtime " + file.path() + " --json");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("packet 1 at offset 1108: length is not that of any known realtime layout"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("1 malformed packet\n"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["packets"].size(), 3U);
+  EXPECT_EQ(j["packets"][1]["error_offset"], 1108);
+  EXPECT_EQ(j["packets"][2]["length"], 1108);
+}
+
 TEST(DecodeCli, RtdeConversationWithRecipe) {
   using namespace urteleop::ur;
   Bytes stream;
@@ -223,6 +252,211 @@ TEST(DecodeCli, RtdeConversationWithRecipe) {
   EXPECT_EQ(j["packets"][6]["values"][0], 12.25);
   EXPECT_EQ(j["packets"][6]["values"][1][5], 6.0);
   EXPECT_EQ(j["packets"][6]["values"][2], 7);
+}
+
+// A temporary directory removed (with what the test wrote into it) when the test ends.
+class TempDir {
+ public:
+  TempDir() {
+    char name[] = "/tmp/urteleop-decode-dir-XXXXXX";
+    EXPECT_NE(mkdtemp(name), nullptr);
+    path_ = name;
+  }
+  ~TempDir() {
+    for (const std::string& f : files_) std::remove(f.c_str());
+    ::rmdir(path_.c_str());
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string file(const std::string& name) {
+    files_.push_back(path_ + "/" + name);
+    return files_.back();
+  }
+
+ private:
+  std::string path_;
+  std::vector<std::string> files_;
+};
+
+struct MeasuredRun {
+  int status{-1};
+  long peak_rss_kib{-1};
+};
+
+// Runs the binary with stdout and stderr going to files and reports its peak resident set from
+// wait4. The address-space cap only keeps a regression from eating a shared machine's memory
+// (it then fails on its status); the bound the tests assert is on the peak RSS.
+MeasuredRun run_measured(const std::vector<std::string>& args, const std::string& out_path,
+                         const std::string& err_path) {
+  constexpr rlim_t kAddressSpaceCap = rlim_t{1} << 30;
+  std::vector<char*> argv;
+  std::string program = URTELEOP_BINARY;
+  argv.push_back(program.data());
+  std::vector<std::string> copies = args;
+  for (std::string& a : copies) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    const rlimit cap{kAddressSpaceCap, kAddressSpaceCap};
+    if (out < 0 || err < 0 || ::dup2(out, 1) < 0 || ::dup2(err, 2) < 0 || ::setrlimit(RLIMIT_AS, &cap) != 0) {
+      ::_exit(126);
+    }
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  MeasuredRun run;
+  if (pid < 0) return run;
+  int raw = 0;
+  rusage usage{};
+  if (::wait4(pid, &raw, 0, &usage) != pid) return run;
+  run.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  run.peak_rss_kib = usage.ru_maxrss;  // kilobytes on Linux
+  return run;
+}
+
+// Walks decode's JSON output without building it: checks the document is well formed and
+// `{"packets": [...]}`, counts the packets and the error entries and keeps the last "time".
+class PacketCounter : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  std::size_t packets{0};
+  std::size_t errors{0};
+  double last_time{-1};
+  bool top_level_is_packets{false};
+  std::string parse_error_message{};
+
+  bool null() override { return scalar(); }
+  bool boolean(bool) override { return scalar(); }
+  bool number_integer(number_integer_t) override { return scalar(); }
+  bool number_unsigned(number_unsigned_t) override { return scalar(); }
+  bool number_float(number_float_t value, const string_t&) override {
+    if (next_is_time_) last_time = value;
+    return scalar();
+  }
+  bool string(string_t&) override { return scalar(); }
+  bool binary(binary_t&) override { return scalar(); }
+  bool start_object(std::size_t) override {
+    if (depth_ == 2) ++packets;
+    ++depth_;
+    return scalar();
+  }
+  bool end_object() override {
+    --depth_;
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    ++depth_;
+    return scalar();
+  }
+  bool end_array() override {
+    --depth_;
+    return true;
+  }
+  bool key(string_t& name) override {
+    if (depth_ == 1) top_level_is_packets = name == "packets";
+    next_is_time_ = depth_ == 3 && name == "time";
+    if (depth_ == 3 && name == "error") ++errors;
+    return true;
+  }
+  bool parse_error(std::size_t position, const std::string&, const nlohmann::detail::exception& e) override {
+    parse_error_message = "at byte " + std::to_string(position) + ": " + e.what();
+    return false;
+  }
+
+ private:
+  bool scalar() {
+    next_is_time_ = false;
+    return true;
+  }
+  int depth_{0};
+  bool next_is_time_{false};
+};
+
+// Well above what decode needs (about 6 MB: the binary, the framer's 64 KiB, one packet's
+// JSON) and well below the capture itself, so holding the file, let alone the document, fails.
+constexpr long kPeakRssBoundKiB = 32 * 1024;
+
+TEST(DecodeCli, LargeRealtimeCaptureStreamsJsonAndTextInBoundedMemory) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "peak RSS means nothing under a sanitizer (shadow memory, quarantine)";
+#endif
+  using namespace urteleop::ur;
+  constexpr std::size_t kPackets = 48'000;  // 1108 bytes each: 53 MB
+  constexpr std::size_t kBadPacket = 30'000;
+  constexpr double kPeriod = 0.008;
+  TempDir dir;
+  const std::string capture = dir.file("capture.bin");
+  std::size_t bad_mode_offset = 0;
+  {
+    std::FILE* f = std::fopen(capture.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    RealtimeState s;
+    s.robot_mode = RobotMode::running;
+    s.safety_mode = SafetyMode::normal;
+    Bytes b(kMaxRealtimePacketLength);
+    for (std::size_t i = 0; i < kPackets; ++i) {
+      s.time_s = static_cast<double>(i) * kPeriod;
+      s.q_actual = {0.1 + 1e-6 * static_cast<double>(i), -1.5, 1.5, 0, 1.57, 0};
+      s.tcp_pose_actual = {0.4, -0.1, 0.3 + 1e-7 * static_cast<double>(i), 0, 3.14, 0};
+      const auto n = encode_realtime(s, RealtimeLayout::v3_5, b);
+      ASSERT_TRUE(n.ok());
+      ASSERT_EQ(*n, 1108U);
+      if (i == kBadPacket) {
+        // Robot mode 7.0 (the only field holding 7) becomes 7.5, which no layout allows.
+        const std::uint8_t seven[8] = {0x40, 0x1C, 0, 0, 0, 0, 0, 0};
+        const auto at = std::search(b.begin(), b.begin() + 1108, std::begin(seven), std::end(seven));
+        ASSERT_NE(at, b.begin() + 1108);
+        at[1] = 0x1E;
+        bad_mode_offset = static_cast<std::size_t>(at - b.begin());
+      }
+      ASSERT_EQ(std::fwrite(b.data(), 1, *n, f), *n);
+    }
+    ASSERT_EQ(std::fclose(f), 0);
+  }
+  const std::size_t bad_offset = kBadPacket * 1108;
+  const std::string expected_error = "packet " + std::to_string(kBadPacket) + " at offset " +
+                                     std::to_string(bad_offset) + ": robot mode is not an integer (byte " +
+                                     std::to_string(bad_offset + bad_mode_offset) + ")";
+
+  const std::string json_out = dir.file("out.json");
+  const std::string json_err = dir.file("err.json.txt");
+  const MeasuredRun json = run_measured({"decode", "realtime", capture, "--json"}, json_out, json_err);
+  const Bytes err_bytes = read(json_err);
+  const std::string err(err_bytes.begin(), err_bytes.end());
+  EXPECT_EQ(json.status, 1) << err;  // the one bad packet
+  EXPECT_NE(err.find(expected_error), std::string::npos) << err;
+  EXPECT_LT(json.peak_rss_kib, kPeakRssBoundKiB) << "decode --json peak RSS " << json.peak_rss_kib << " KiB";
+  {
+    std::ifstream in(json_out, std::ios::binary);
+    PacketCounter counter;
+    EXPECT_TRUE(nlohmann::json::sax_parse(in, &counter)) << counter.parse_error_message;
+    EXPECT_TRUE(counter.top_level_is_packets);
+    EXPECT_EQ(counter.packets, kPackets);  // the bad one as its error entry, in its place
+    EXPECT_EQ(counter.errors, 1U);
+    EXPECT_EQ(counter.last_time, static_cast<double>(kPackets - 1) * kPeriod);
+  }
+
+  const std::string text_out = dir.file("out.txt");
+  const std::string text_err = dir.file("err.txt");
+  const MeasuredRun text = run_measured({"decode", "realtime", capture}, text_out, text_err);
+  EXPECT_EQ(text.status, 1);
+  EXPECT_LT(text.peak_rss_kib, kPeakRssBoundKiB) << "decode (text) peak RSS " << text.peak_rss_kib << " KiB";
+  std::ifstream in(text_out);
+  std::size_t headers = 0;
+  std::string last_header;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("packet ", 0) == 0) {
+      ++headers;
+      last_header = line;
+    }
+  }
+  EXPECT_EQ(headers, kPackets - 1);
+  EXPECT_EQ(last_header.rfind("packet " + std::to_string(kPackets - 1) + "  offset " +
+                                  std::to_string((kPackets - 1) * 1108) + "  realtime 3.5+",
+                              0),
+            0U)
+      << last_header;
 }
 
 TEST(DecodeCli, UsageAndMissingFile) {
