@@ -108,6 +108,20 @@ TEST(DecodeCli, PrimaryHumanOutputAndConcatenatedPackets) {
   EXPECT_EQ(j["packets"][1]["minor"], 24);
 }
 
+TEST(DecodeCli, RobotTextThatIsNotUtf8IsWrittenWithReplacementCharacters) {
+  using namespace urteleop::ur;
+  Bytes stream(256);
+  const auto n = encode_robot_message(RobotMessage::make_text(123, -2, "bad \xFF\xFE byte"), stream);
+  ASSERT_TRUE(n.ok());
+  stream.resize(*n);
+  const TempFile file(stream);
+  const auto r = run_cli("decode primary " + file.path() + " --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["packets"].size(), 1U);
+  EXPECT_EQ(j["packets"][0]["text"], "bad \uFFFD\uFFFD byte");
+}
+
 TEST(DecodeCli, CorruptedPrimaryPacketIsReportedAndTheRestDecoded) {
   Bytes bad = read(kFixtures + "ur5e-ursim-5.8-first-robot-state.bin");
   const Bytes good = bad;
