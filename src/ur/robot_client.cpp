@@ -28,6 +28,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <sys/socket.h>
 #include <thread>
@@ -162,6 +163,7 @@ struct RobotClient::Impl {
   std::atomic<std::uint64_t> script_bytes_sent{0};
   std::atomic<std::uint64_t> script_bytes_received{0};
   std::atomic<std::uint64_t> events_dropped{0};
+  std::atomic<std::uint64_t> out_of_order{0};
   std::atomic<int> rtde_version{0};
 
   // I/O thread only.
@@ -181,6 +183,8 @@ struct RobotClient::Impl {
   StreamFramer framer;
   RealtimeState realtime_packet{};
   RobotState state{};
+  // The newest controller time published on this connection; NaN until the first packet.
+  double newest_controller_time_s{std::numeric_limits<double>::quiet_NaN()};
   std::array<std::uint8_t, 4096> discard{};
   // RTDE session (I/O thread).
   enum class RtdePhase : std::uint8_t { version, setup, start, streaming };
@@ -304,6 +308,7 @@ struct RobotClient::Impl {
     backoff_s = config.reconnect_initial_s;
     connected_ns = runtime::steady_now_ns();
     last_packet_ns = 0;
+    newest_controller_time_s = std::numeric_limits<double>::quiet_NaN();  // a restarted controller's clock restarts
     has_state.store(false, std::memory_order_release);
     connects.fetch_add(1, std::memory_order_relaxed);
     connection.store(ConnectionState::connected, std::memory_order_release);
@@ -520,6 +525,13 @@ struct RobotClient::Impl {
   }
 
   void publish_state(std::int64_t received_ns) {
+    // A packet older than the newest one (reordered by the network or a proxy) would steer the
+    // control cycle backwards in time: drop it and count it.
+    if (state.controller_time_s < newest_controller_time_s) {
+      out_of_order.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    newest_controller_time_s = state.controller_time_s;
     state.receive_time_ns = received_ns;
     state.sequence = packets.load(std::memory_order_relaxed) + 1;
     box.publish(state);
@@ -701,6 +713,7 @@ RobotClientStatus RobotClient::status() const noexcept {
   s.script_bytes_sent = d.script_bytes_sent.load(std::memory_order_relaxed);
   s.script_bytes_received = d.script_bytes_received.load(std::memory_order_relaxed);
   s.events_dropped = d.events_dropped.load(std::memory_order_relaxed);
+  s.out_of_order = d.out_of_order.load(std::memory_order_relaxed);
   s.rtde_protocol_version = d.rtde_version.load(std::memory_order_relaxed);
   ErrorText error;
   if (d.last_error.read(error) != 0) s.last_error = error.text;

@@ -86,5 +86,36 @@ TEST(ServerRobotClient, StateOverRtdeMatchesTheController) {
   client.stop();
 }
 
+// Issue 10, item 6: `sim --delay-every 5 --delay 0.05` delivers every fifth cycle's packets
+// late, after newer ones. The client drops what is older than the newest state it published
+// and counts it, so the control cycle never sees the controller's clock go backwards.
+TEST(ServerRobotClient, PacketsOlderThanTheNewestAreDroppedAndCounted) {
+  for (const ur::StateInterface interface : {ur::StateInterface::realtime, ur::StateInterface::rtde}) {
+    SCOPED_TRACE(interface == ur::StateInterface::rtde ? "rtde" : "realtime");
+    ServerConfig config = loopback_config();
+    config.faults.delay_state.every_n = 5;
+    config.faults.delay_s = 0.05;
+    SimServer server{config};
+    server.start();
+    ur::RobotClient client{client_config(server, interface)};
+    client.start();
+    ASSERT_TRUE(client.wait_for_state(std::chrono::seconds(10)));
+    ur::RobotState state{};
+    double newest = -1.0;
+    std::uint64_t backwards = 0;
+    std::uint64_t last_sequence = 0;
+    EXPECT_TRUE(wait_until([&] {
+      if (client.latest(state) && state.sequence != last_sequence) {
+        last_sequence = state.sequence;
+        if (state.controller_time_s < newest) ++backwards;
+        newest = std::max(newest, state.controller_time_s);
+      }
+      return client.status().out_of_order >= 10;
+    }));
+    EXPECT_EQ(backwards, 0U);
+    client.stop();
+  }
+}
+
 }  // namespace
 }  // namespace urteleop::sim

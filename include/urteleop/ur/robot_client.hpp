@@ -83,6 +83,7 @@ struct RobotClientStatus {
   std::uint64_t script_bytes_sent{0};
   std::uint64_t script_bytes_received{0};  // what the controller sent on the script socket
   std::uint64_t events_dropped{0};   // events lost because nobody polled them
+  std::uint64_t out_of_order{0};     // state packets dropped: older than the newest one published
   int rtde_protocol_version{0};      // negotiated (RTDE mode, once connected)
   std::array<char, 120> last_error{};  // NUL-terminated; empty when none so far
   std::string_view last_error_text() const noexcept;
