@@ -177,6 +177,10 @@ int monitor_with_client(const MonitorOptions& o, ur::StateInterface interface, c
     }
   }
   client.stop();
+  if (const std::uint64_t late = client.status().out_of_order; late > 0) {
+    std::fprintf(stderr, "monitor: dropped %llu state packet%s older than the newest (out of order)\n",
+                 static_cast<unsigned long long>(late), late == 1 ? "" : "s");
+  }
   return kExitOk;
 }
 

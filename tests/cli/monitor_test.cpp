@@ -16,6 +16,7 @@
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <vector>
 
 namespace {
 
@@ -25,7 +26,13 @@ using urteleop::testing::run_cli;
 // from its standard output. Stopped with SIGTERM.
 class SimProcess {
  public:
-  SimProcess() {
+  explicit SimProcess(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{"sim", "--dashboard-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                                  "--realtime-port", "0", "--rtde-port", "0", "--duration", "120"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv{const_cast<char*>(URTELEOP_BINARY)};
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
     int out[2];
     if (::pipe(out) != 0) return;
     pid_ = ::fork();
@@ -33,9 +40,7 @@ class SimProcess {
       ::dup2(out[1], STDOUT_FILENO);
       ::close(out[0]);
       ::close(out[1]);
-      ::execl(URTELEOP_BINARY, URTELEOP_BINARY, "sim", "--dashboard-port", "0", "--primary-port", "0",
-              "--secondary-port", "0", "--realtime-port", "0", "--rtde-port", "0", "--duration", "120",
-              static_cast<char*>(nullptr));
+      ::execv(URTELEOP_BINARY, argv.data());
       ::_exit(127);
     }
     ::close(out[1]);
@@ -111,6 +116,26 @@ TEST(MonitorCli, PrintsJsonLinesFromTheRealtimeAndRtdeInterfaces) {
       EXPECT_EQ(line.at("safety_mode").get<std::string>(), "NORMAL");
     }
   }
+}
+
+// Issue 10, item 6: with every fifth cycle's packets delivered late, monitor used to print the
+// controller's clock going backwards (121 times in 500 packets). Now late packets are dropped,
+// and monitor says how many.
+TEST(MonitorCli, OutOfOrderPacketsAreDroppedAndReported) {
+  SimProcess sim({"--delay-every", "5", "--delay", "0.05"});
+  ASSERT_NE(sim.port("realtime"), 0);
+  const auto r = run_cli("monitor --robot 127.0.0.1 --port " + std::to_string(sim.port("realtime")) +
+                         " --count 300 --json --timeout 20");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 300U);
+  double newest = -1.0;
+  for (const auto& line : lines) {
+    const double t = line.at("controller_time_s").get<double>();
+    EXPECT_GE(t, newest);
+    newest = std::max(newest, t);
+  }
+  EXPECT_NE(r.err.find("out of order"), std::string::npos) << r.err;
 }
 
 TEST(MonitorCli, PrintsLinesForAPersonAndCsvWithDocumentedColumns) {
