@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 namespace urteleop::config {
 
@@ -45,9 +46,19 @@ std::string YamlReader::join(std::string_view prefix, std::string_view key) {
 void YamlReader::expect_keys(const YAML::Node& node, std::string_view prefix,
                              std::initializer_list<std::string_view> known) const {
   if (!node.IsDefined() || node.IsNull()) return;
-  if (!node.IsMap()) fail(node, prefix.empty() ? "(top level)" : prefix, "expected a mapping of keys to values");
+  const std::string_view where = prefix.empty() ? "(top level)" : prefix;
+  if (!node.IsMap()) fail(node, where, "expected a mapping of keys to values");
+  std::vector<std::pair<std::string, int>> seen;  // key, line
   for (const auto& entry : node) {
-    const std::string key = entry.first.as<std::string>();
+    if (!entry.first.IsScalar()) fail(entry.first, where, "a key must be a plain name, not a list or a mapping");
+    const std::string key = entry.first.Scalar();
+    const int line = entry.first.Mark().line + 1;
+    for (const auto& [earlier, earlier_line] : seen) {
+      if (earlier == key) {
+        fail(entry.first, join(prefix, key), "given twice (first on line " + std::to_string(earlier_line) + ")");
+      }
+    }
+    seen.emplace_back(key, line);
     bool ok = false;
     for (const std::string_view k : known) ok = ok || k == key;
     if (!ok) {
@@ -77,6 +88,12 @@ double YamlReader::positive(const YAML::Node& node, std::string_view key) const 
 double YamlReader::non_negative(const YAML::Node& node, std::string_view key) const {
   const double v = number(node, key);
   if (v < 0.0) fail(node, key, "must be >= 0, got " + node.Scalar());
+  return v;
+}
+
+double YamlReader::in_range(const YAML::Node& node, std::string_view key, const NumberRange& range) const {
+  const double v = number(node, key);
+  if (!range.contains(v)) fail(node, key, range.requirement() + ", got " + node.Scalar());
   return v;
 }
 

@@ -1,9 +1,11 @@
 #pragma once
 // Reading YAML configuration with errors a person can act on: every error names the file, the
 // line and the dotted key ("demo.yaml:12: mapping.limits.linear_speed: must be > 0, got -1").
-// Unknown keys are errors too, so a typo never silently falls back to a default.
+// Unknown keys are errors too, so a typo never silently falls back to a default, and so is a
+// key given twice (YAML parsers keep one of them silently).
 
 #include "urteleop/config/config_error.hpp"
+#include "urteleop/config/number_range.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -34,13 +36,16 @@ class YamlReader {
 
   [[noreturn]] void fail(const YAML::Node& node, std::string_view key, std::string_view what) const;
 
-  /// Requires `node` to be a mapping (or null) whose keys are all in `known`.
+  /// Requires `node` to be a mapping (or null) whose keys are plain names, each in `known` and
+  /// given once.
   void expect_keys(const YAML::Node& node, std::string_view prefix,
                    std::initializer_list<std::string_view> known) const;
 
   double number(const YAML::Node& node, std::string_view key) const;
   double positive(const YAML::Node& node, std::string_view key) const;
   double non_negative(const YAML::Node& node, std::string_view key) const;
+  /// A finite number within `range`.
+  double in_range(const YAML::Node& node, std::string_view key, const NumberRange& range) const;
   std::int64_t integer(const YAML::Node& node, std::string_view key, std::int64_t min, std::int64_t max) const;
   bool boolean(const YAML::Node& node, std::string_view key) const;
   std::string text(const YAML::Node& node, std::string_view key) const;
