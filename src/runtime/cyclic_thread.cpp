@@ -1,5 +1,6 @@
 #include "urteleop/runtime/cyclic_thread.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <pthread.h>
 #include <sched.h>
@@ -8,6 +9,11 @@
 #include <time.h>
 
 namespace urteleop::runtime {
+
+namespace {
+// The longest single sleep of the loop: how late stop() may be noticed.
+constexpr std::int64_t kStopSliceNs = 50'000'000;
+}  // namespace
 
 const char* to_string(Scheduling s) noexcept {
   switch (s) {
@@ -88,8 +94,13 @@ void CyclicThread::loop() noexcept {
   std::uint64_t missed = 0;
   std::uint64_t index = 0;
   while (!stop_requested_.load(std::memory_order_acquire)) {
-    const timespec wake_at = to_timespec(deadline);
-    while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake_at, nullptr) == EINTR) {
+    // A long period is slept in slices, so that stop() never waits a whole period; the last
+    // slice ends on the deadline itself, so the wake-up is as precise as one sleep.
+    for (std::int64_t now = steady_now_ns(); now < deadline && !stop_requested_.load(std::memory_order_acquire);
+         now = steady_now_ns()) {
+      const timespec wake_at = to_timespec(std::min(deadline, now + kStopSliceNs));
+      while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake_at, nullptr) == EINTR) {
+      }
     }
     if (stop_requested_.load(std::memory_order_acquire)) break;
     const std::int64_t start = steady_now_ns();

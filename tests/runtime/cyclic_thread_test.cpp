@@ -100,6 +100,35 @@ TEST(CyclicThread, StopFromOutsideJoinsAndNoCycleRunsAfterIt) {
   thread.stop();  // idempotent
 }
 
+// Issue 10 item 4: at a long period, stop() used to wait for the rest of it (20 s at 0.05 Hz).
+TEST(CyclicThread, StopDuringALongPeriodReturnsWithinTheSlice) {
+  CyclicThread thread({"test-slow", 10'000'000'000, 0, -1});  // 10 s
+  std::atomic<std::uint64_t> ran{0};
+  thread.start([&](const CycleInfo&) noexcept {
+    ran.fetch_add(1, std::memory_order_relaxed);
+    return CycleControl::kContinue;
+  });
+  std::this_thread::sleep_for(200ms);  // asleep toward the first deadline
+  const auto begin = std::chrono::steady_clock::now();
+  thread.stop();
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  EXPECT_LT(took_s, 1.0);
+  EXPECT_EQ(ran.load(), 0U);  // the deadline had not come: no cycle ran
+}
+
+TEST(CyclicThread, ASlicedSleepStillWakesOnTheDeadline) {
+  CyclicThread thread({"test-sliced", 230'000'000, 0, -1});  // several 50 ms slices
+  std::vector<CycleInfo> infos;
+  thread.start([&](const CycleInfo& info) noexcept {
+    infos.push_back(info);
+    return infos.size() >= 3 ? CycleControl::kStop : CycleControl::kContinue;
+  });
+  ASSERT_TRUE(eventually([&] { return !thread.running(); }));
+  thread.stop();
+  ASSERT_EQ(infos.size(), 3U);
+  expect_consistent_schedule(infos, 230'000'000);
+}
+
 TEST(CyclicThread, OverrunSkipsMissedDeadlinesInsteadOfBursting) {
   constexpr std::int64_t kPeriod = 2'000'000;
   constexpr std::size_t kCycles = 12;

@@ -82,7 +82,7 @@ class CyclicThread {
   }
 
   /// Asks the loop to end after the current cycle and joins the thread. Idempotent. The loop
-  /// notices within one period.
+  /// notices within one period or 50 ms, whichever is shorter (long periods sleep in slices).
   void stop();
 
   /// True between start() and the loop's end (stop(), or a cycle returning kStop).
