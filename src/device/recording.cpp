@@ -103,11 +103,22 @@ Recording parse_recording(std::istream& in, const std::string& name) {
     const std::string_view row = trim(text);
     if (row.empty()) continue;
     DeviceSample sample = parse_row(row, name, line);
-    if (!recording.samples.empty() && !(sample.time_s > recording.samples.back().time_s)) {
-      throw RecordingError(name, line, 1,
-                           "time_s " + format_number(sample.time_s) +
-                               " does not increase (previous " +
-                               format_number(recording.samples.back().time_s) + ")");
+    if (!recording.samples.empty()) {
+      const double previous = recording.samples.back().time_s;
+      if (!(sample.time_s > previous)) {
+        throw RecordingError(name, line, 1,
+                             "time_s " + format_number(sample.time_s) +
+                                 " does not increase (previous " + format_number(previous) + ")");
+      }
+      const double step = sample.time_s - previous;
+      if (!(step >= kMinTimeStep_s && step <= kMaxTimeStep_s)) {
+        throw RecordingError(name, line, 1,
+                             "time_s " + format_number(sample.time_s) + ": a step of " +
+                                 format_number(step) + " s from the previous row (" +
+                                 format_number(previous) + ") is outside " +
+                                 format_number(kMinTimeStep_s) + " to " +
+                                 format_number(kMaxTimeStep_s) + " s");
+      }
     }
     sample.sequence = recording.samples.size() + 1;
     recording.samples.push_back(sample);

@@ -45,11 +45,30 @@ bool pressed_in(const std::vector<ButtonInterval>& intervals, double t) {
   });
 }
 
-void sleep_until_ns(std::int64_t deadline_ns) {
+// stop() waits at most this long for the thread, however long the period (a replay's gap may
+// be an hour): the sleep to a deadline is cut into slices of it.
+constexpr std::int64_t kStopSlice_ns = 20'000'000;
+
+// Whatever a source says, a period is at least 1 µs (no busy loop) and at most 1e6 s (no
+// overflow of the nanosecond deadline).
+std::int64_t period_to_ns(double period_s) {
+  return std::llround(std::clamp(period_s, 1e-6, 1e6) * 1e9);
+}
+
+void sleep_to_ns(std::int64_t deadline_ns) {
   timespec ts{};
   ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
   ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
   while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+// Sleeps to `deadline_ns`, or until `running` turns false (noticed within one slice).
+void sleep_until_ns(std::int64_t deadline_ns, const std::atomic<bool>& running) {
+  while (running.load(std::memory_order_relaxed)) {
+    const std::int64_t now_ns = steady_now_ns();
+    if (now_ns >= deadline_ns) return;
+    sleep_to_ns(std::min(deadline_ns, now_ns + kStopSlice_ns));
   }
 }
 
@@ -101,7 +120,7 @@ std::vector<ButtonInterval> parse_button_intervals(const std::string& context,
 
 ScriptedOperator::ScriptedOperator(std::string_view profile_name, ParamReader& params)
     : profile_(make_profile(profile_name, params)) {
-  timing_.rate_hz = params.positive("rate", 1000.0);
+  timing_.rate_hz = params.rate("rate", 1000.0);
   timing_.jitter = params.non_negative("jitter", 0.0);
   if (timing_.jitter > 0.5) params.fail("jitter", "must be at most 0.5 (a fraction of the period)");
   timing_.noise_m = params.non_negative("noise", 0.0);
@@ -201,15 +220,15 @@ void TimedDevice::run(std::int64_t start_ns) noexcept {
     const std::int64_t now_ns = steady_now_ns();
     const double t_s = static_cast<double>(now_ns - start_ns) * 1e-9;
     publish(source_->sample_at(t_s, index));
-    const double period = source_->period_s(index);
+    const std::int64_t period_ns = period_to_ns(source_->period_s(index));
     ++index;
-    deadline_ns += static_cast<std::int64_t>(std::llround(period * 1e9));
+    deadline_ns += period_ns;
     const std::int64_t after_ns = steady_now_ns();
-    if (after_ns - deadline_ns > kMaxCatchUpPeriods * static_cast<std::int64_t>(period * 1e9)) {
+    if (after_ns - deadline_ns > kMaxCatchUpPeriods * period_ns) {
       overruns_.fetch_add(1, std::memory_order_relaxed);
       deadline_ns = after_ns;
     }
-    sleep_until_ns(deadline_ns);
+    sleep_until_ns(deadline_ns, running_);
   }
 }
 

@@ -34,7 +34,7 @@ SpaceMouseConfig parse_spacemouse_config(ParamReader& params) {
     rest.remove_prefix(plus + 1);
   }
   config.static_timeout_s = params.positive("timeout", 0.25);
-  config.rate_hz = params.positive("rate", 1000.0);
+  config.rate_hz = params.rate("rate", 1000.0);
   return config;
 }
 

@@ -4,6 +4,7 @@
 #include "device/text.hpp"
 #include "urteleop/device/recording.hpp"
 #include "urteleop/device/scripted.hpp"
+#include "urteleop/device/spacemouse.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -136,6 +137,20 @@ double ParamReader::non_negative(std::string_view key, double fallback) {
   return value;
 }
 
+double ParamReader::in_range(std::string_view key, double fallback, double min, double max,
+                             std::string_view unit) {
+  const double value = number(key, fallback);
+  if (!(value >= min && value <= max)) {
+    fail(key, "must be between " + format_number(min) + " and " + format_number(max) +
+                  (unit.empty() ? "" : " " + std::string(unit)));
+  }
+  return value;
+}
+
+double ParamReader::rate(std::string_view key, double fallback) {
+  return in_range(key, fallback, kMinRate_hz, kMaxRate_hz, "Hz");
+}
+
 std::string ParamReader::text(std::string_view key, std::string_view fallback) {
   const std::string* value = find(key);
   return value == nullptr ? std::string(fallback) : *value;
@@ -172,6 +187,23 @@ void ParamReader::finish() const {
 }
 
 // ---------------------------------------------------------------------------------------------
+
+void check_device_spec(const DeviceSpec& spec) {
+  ParamReader params(spec.text, spec.params);
+  switch (spec.type) {
+    case DeviceType::kScripted:
+      (void)ScriptedOperator(spec.argument, params);  // pure: no thread, no clock
+      params.finish();
+      return;
+    case DeviceType::kSpaceMouse:
+      (void)parse_spacemouse_config(params);
+      params.finish();
+      return;
+    case DeviceType::kReplay:  // the recording is checked, row by row, when it is read
+    case DeviceType::kTouch:   // the backend reads its own keys (it may not be built here)
+      return;
+  }
+}
 
 std::unique_ptr<InputDevice> make_device(const DeviceSpec& spec) {
   switch (spec.type) {

@@ -4,7 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
+#include <future>
+#include <memory>
+#include <thread>
 #include <fstream>
 #include <sstream>
 
@@ -160,6 +164,58 @@ TEST(Recording, ABadRowRejectsTheWholeFile) {
   }
   std::remove(path.c_str());
   EXPECT_THROW(make_device("replay:/nonexistent/take.csv"), std::runtime_error);
+}
+
+std::string row_at(const std::string& time) { return time + ",0,0,0,0,0,0,0,0,0,0,0,0,0,1\n"; }
+
+// Issue 10 item 11: steps of 1e-300 s made the replay thread spin at 100 % of a core.
+TEST(Recording, TimeStepsBelowAMicrosecondAreRefusedNamingTheLine) {
+  const RecordingError e = parse_error(header() + row_at("0") + row_at("1e-300"));
+  EXPECT_EQ(e.line, 3);
+  EXPECT_EQ(e.column, 1);
+  EXPECT_NE(std::string(e.what()).find("take.csv:3:1: time_s 1e-300: a step of 1e-300 s"), std::string::npos)
+      << e.what();
+  EXPECT_NE(std::string(e.what()).find("outside 1e-06 to 1e+06 s"), std::string::npos) << e.what();
+  // Where the step is lost in rounding, the time does not increase.
+  const RecordingError same = parse_error(header() + row_at("1") + row_at("1.0000000000000000001"));
+  EXPECT_NE(std::string(same.what()).find("does not increase"), std::string::npos) << same.what();
+  // A microsecond is a step.
+  std::istringstream ok(header() + row_at("0") + row_at("0.000001"));
+  EXPECT_EQ(parse_recording(ok, "ok.csv").samples.size(), 2U);
+}
+
+TEST(Recording, AGapOfMoreThanAMillionSecondsIsRefused) {
+  const RecordingError e = parse_error(header() + row_at("0") + row_at("0.001") + row_at("2e6"));
+  EXPECT_EQ(e.line, 4);
+  EXPECT_NE(std::string(e.what()).find("a step of"), std::string::npos) << e.what();
+}
+
+// Issue 10 item 4: a replay's hour-long gap kept the device thread asleep, and stop() (at the end
+// of a run or on Ctrl-C) waited for it: the run hung.
+TEST(Replay, StopReturnsPromptlyDuringAnHourLongGap) {
+  std::istringstream csv(header() + row_at("0") + row_at("0.001") + row_at("3600"));
+  auto device = std::make_shared<TimedDevice>(
+      std::make_unique<ReplaySource>(parse_recording(csv, "gap.csv"), "gap.csv"));
+  device->start();
+  DeviceSample sample;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!(device->read(sample) != ReadStatus::kNoSample && sample.sequence >= 2) &&
+         std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_GE(sample.sequence, 2U) << "the replay did not reach its second row";
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // now well inside the gap
+  // Stopped from a helper thread, so that a stop() that hangs fails the test instead of hanging it.
+  auto stopped = std::make_shared<std::promise<void>>();
+  std::future<void> done = stopped->get_future();
+  const auto begin = std::chrono::steady_clock::now();
+  std::thread([device, stopped] {
+    device->stop();
+    stopped->set_value();
+  }).detach();
+  ASSERT_EQ(done.wait_for(std::chrono::seconds(5)), std::future_status::ready) << "stop() still waits for the gap";
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  EXPECT_LT(took_s, 0.5);
 }
 
 }  // namespace

@@ -44,7 +44,7 @@ TEST(Spec, ErrorsNameTheBadPart) {
   EXPECT_NE(error_of("replay:").find("needs a file"), std::string::npos);
   EXPECT_NE(error_of("scripted:line,speed").find("parameter 1 'speed' is not key=value"), std::string::npos);
   EXPECT_NE(error_of("scripted:line,seed=1,seed=2").find("'seed' given twice"), std::string::npos);
-  EXPECT_NE(error_of("scripted:line,rate=0").find("rate='0': must be positive"), std::string::npos);
+  EXPECT_NE(error_of("scripted:line,rate=0").find("rate='0': must be between 1 and 10000 Hz"), std::string::npos);
   EXPECT_NE(error_of("scripted:line,jitter=2").find("jitter='2'"), std::string::npos);
   EXPECT_NE(error_of("scripted:line,sped=fast").find("unknown parameter 'sped'"), std::string::npos);
   EXPECT_NE(error_of("spacemouse:foo").find("no ':' argument"), std::string::npos);
@@ -69,6 +69,36 @@ TEST(Spec, ScriptedCaps) {
   EXPECT_FALSE(device->caps().force_output);
   EXPECT_EQ(device->caps().nominal_rate_hz, 250.0);
   EXPECT_EQ(device->caps().button_count, 2);
+}
+
+// Issue 10 item 4: a rate of 1e-9 Hz made the device thread sleep for 31 years, past any stop.
+TEST(Spec, DeviceRatesOutsideOneToTenThousandHzAreRefused) {
+  EXPECT_NE(error_of("scripted:random,rate=1e-9").find("rate='1e-9': must be between 1 and 10000 Hz"),
+            std::string::npos)
+      << error_of("scripted:random,rate=1e-9");
+  EXPECT_NE(error_of("scripted:random,rate=0.5").find("must be between 1 and 10000 Hz"), std::string::npos);
+  EXPECT_NE(error_of("scripted:random,rate=1e9").find("must be between 1 and 10000 Hz"), std::string::npos);
+  EXPECT_NE(error_of("spacemouse,rate=1e-9").find("rate='1e-9': must be between 1 and 10000 Hz"), std::string::npos)
+      << error_of("spacemouse,rate=1e-9");
+  EXPECT_NO_THROW(make_device("scripted:random,rate=1"));
+  EXPECT_NO_THROW(make_device("scripted:random,rate=10000"));
+}
+
+// What a configuration file's `device:` is checked with before anything starts.
+TEST(Spec, CheckFindsBadProfilesAndParametersWithoutStartingAnything) {
+  const auto check_error = [](const std::string& text) -> std::string {
+    try {
+      check_device_spec(parse_device_spec(text));
+    } catch (const SpecError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_NE(check_error("scripted:nope").find("unknown profile 'nope'"), std::string::npos) << check_error("scripted:nope");
+  EXPECT_NE(check_error("scripted:line,sped=fast").find("unknown parameter 'sped'"), std::string::npos);
+  EXPECT_NE(check_error("spacemouse,deadbnd=3").find("unknown parameter 'deadbnd'"), std::string::npos);
+  EXPECT_EQ(check_error("scripted:random,seed=3"), "no error");
+  EXPECT_EQ(check_error("replay:/nonexistent/take.csv"), "no error");  // read (and checked) when made
 }
 
 }  // namespace

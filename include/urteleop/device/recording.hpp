@@ -2,7 +2,7 @@
 // Device recordings (CSV) and their replay.
 //
 // Columns (header line required, exactly these names, comma-separated, one sample per line):
-//   time_s                  device time, s (strictly increasing)
+//   time_s                  device time, s (increasing by kMinTimeStep_s..kMaxTimeStep_s a row)
 //   x_m, y_m, z_m           position in the device base frame, m
 //   rx_rad, ry_rad, rz_rad  orientation as a rotation vector (axis·angle), rad
 //   vx_mps, vy_mps, vz_mps  linear velocity, m/s
@@ -22,6 +22,11 @@ namespace urteleop::device {
 
 /// The CSV header line (without the newline).
 extern const char* const kRecordingHeader;
+
+/// The time steps a recording may take between rows: at least 1 µs (a 1 MHz device; smaller
+/// steps would make replay spin), at most 1e6 s (an absurd gap, not a recording).
+inline constexpr double kMinTimeStep_s = 1e-6;
+inline constexpr double kMaxTimeStep_s = 1e6;
 
 /// A malformed recording: file, line (1-based) and column (1-based field number) of the fault.
 struct RecordingError : std::runtime_error {

@@ -36,6 +36,15 @@ struct DeviceSpec {
 /// Parses a spec; throws SpecError naming the bad part. Parameters are checked by make_device.
 DeviceSpec parse_device_spec(std::string_view text);
 
+/// Checks what can be checked without opening hardware or files: the syntax, and the profile
+/// and parameters of a scripted operator or a SpaceMouse. Throws SpecError naming the bad part.
+void check_device_spec(const DeviceSpec& spec);
+
+/// The sample rates a device spec may ask for (`rate=`): below 1 Hz a device thread would sleep
+/// for seconds between samples, above 10 kHz it would only burn a core.
+inline constexpr double kMinRate_hz = 1.0;
+inline constexpr double kMaxRate_hz = 10000.0;
+
 /// Creates (does not start) the device a spec describes. Throws SpecError for bad parameters
 /// and std::runtime_error when the backend is not built or a file cannot be read.
 std::unique_ptr<InputDevice> make_device(const DeviceSpec& spec);
@@ -68,6 +77,10 @@ class ParamReader {
   double positive(std::string_view key, double fallback);
   /// A finite number >= 0.
   double non_negative(std::string_view key, double fallback);
+  /// A finite number in [min, max]; `unit` follows the bounds in the error.
+  double in_range(std::string_view key, double fallback, double min, double max, std::string_view unit);
+  /// A sample rate in [kMinRate_hz, kMaxRate_hz] (Hz).
+  double rate(std::string_view key, double fallback);
   /// The raw text; `fallback` when absent.
   std::string text(std::string_view key, std::string_view fallback);
   /// One of `choices`.
