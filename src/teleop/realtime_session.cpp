@@ -12,24 +12,30 @@ namespace urteleop::teleop {
 
 namespace {
 
-// Passes everything to the real link and notes when the last send returned: the moment the
-// script bytes are in the socket, which the session needs for the sample-to-send latency.
-// Control thread only, like send() itself.
+// Passes everything to the real link and notes when the last send returned (the moment the
+// script bytes are in the socket, which the session needs for the sample-to-send latency) and
+// when the link last had fresh state (a lost robot). Control thread only, like send() itself.
 class SendTimingLink final : public ur::RobotLink {
  public:
-  explicit SendTimingLink(ur::RobotLink& link) noexcept : link_(&link) {}
+  SendTimingLink(ur::RobotLink& link, std::int64_t start_ns) noexcept : link_(&link), fresh_ns_(start_ns) {}
 
-  bool latest(ur::RobotState& out) const noexcept override { return link_->latest(out); }
+  bool latest(ur::RobotState& out) const noexcept override {
+    const bool fresh = link_->latest(out);
+    if (fresh) fresh_ns_ = runtime::steady_now_ns();
+    return fresh;
+  }
   ur::SendResult send(const ur::Command& command) noexcept override {
     const ur::SendResult result = link_->send(command);
     returned_ns_ = runtime::steady_now_ns();
     return result;
   }
   std::int64_t last_send_returned_ns() const noexcept { return returned_ns_; }
+  std::int64_t last_fresh_ns() const noexcept { return fresh_ns_; }
 
  private:
   ur::RobotLink* link_;
   std::int64_t returned_ns_{0};
+  mutable std::int64_t fresh_ns_;
 };
 
 }  // namespace
@@ -38,13 +44,17 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
                                    const kinematics::Kinematics& kinematics, const RealtimeSessionConfig& config,
                                    const std::atomic<bool>& stop_requested,
                                    const std::function<void(const StatusSnapshot&)>& on_status) {
-  SendTimingLink timed_link(link);
+  // The caller waited for the robot's first state before starting: the silence counts from now.
+  const std::int64_t start_ns = runtime::steady_now_ns();
+  SendTimingLink timed_link(link, start_ns);
   Teleoperator teleop(timed_link, kinematics, config.teleop);
   telemetry::RunStatistics statistics(config.teleop.period_s);
   std::unique_ptr<telemetry::CsvLog> log;
   if (!config.log_path.empty()) log = std::make_unique<telemetry::CsvLog>(config.log_path);
   runtime::LatestBox<StatusSnapshot> status;
   std::atomic<bool> finished{false};
+  std::atomic<bool> robot_lost{false};
+  const std::int64_t robot_timeout_ns = config.robot_timeout_s > 0.0 ? runtime::s_to_ns(config.robot_timeout_s) : 0;
   std::atomic<std::uint8_t> final_state{0};
 
   runtime::CyclicThreadConfig thread_config;
@@ -53,7 +63,6 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
   thread_config.fifo_priority = config.fifo_priority;
   runtime::CyclicThread thread(thread_config);
 
-  const std::int64_t start_ns = runtime::steady_now_ns();
   const std::int64_t end_ns =
       config.duration_s > 0.0 ? start_ns + runtime::s_to_ns(config.duration_s) : INT64_MAX;
   std::int64_t window_start_ns = start_ns;
@@ -80,6 +89,12 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     statistics.add(result.record, result.state == SupervisorState::teleoperating);
     if (log) log->push(result.record);
     final_state.store(static_cast<std::uint8_t>(result.state), std::memory_order_relaxed);
+    if (robot_timeout_ns > 0 && info.now_ns - timed_link.last_fresh_ns() > robot_timeout_ns) {
+      teleop.stop();  // stopl, if the link still takes it
+      robot_lost.store(true, std::memory_order_relaxed);
+      finished.store(true, std::memory_order_release);
+      return runtime::CycleControl::kStop;
+    }
 
     ++window_cycles;
     if (info.now_ns - window_start_ns >= runtime::kNanosecondsPerSecond) {
@@ -103,9 +118,11 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     return runtime::CycleControl::kContinue;
   });
 
-  // The calling thread only watches and reports.
+  // The calling thread only watches and reports, and passes a stop request or the end of the
+  // duration on at once: at a low rate the control thread would notice only at its next cycle.
   while (thread.running()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (stop_requested.load(std::memory_order_relaxed) || runtime::steady_now_ns() >= end_ns) break;
     StatusSnapshot s;
     if (on_status && status.read(s) != 0) {
       s.missed_deadlines = thread.missed_deadlines();
@@ -125,6 +142,8 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
   result.summary = statistics.summary();
   result.final_state = static_cast<SupervisorState>(final_state.load());
   result.scheduling = runtime::to_string(thread.scheduling());
+  result.robot_lost = robot_lost.load(std::memory_order_relaxed);
+  result.last_fresh_state_s = runtime::ns_to_s(timed_link.last_fresh_ns() - start_ns);
   return result;
 }
 

@@ -1,8 +1,12 @@
 #include "urteleop/teleop/session_config.hpp"
 
 #include "urteleop/config/yaml_reader.hpp"
+#include "urteleop/device/spec.hpp"
 #include "urteleop/kinematics/model.hpp"
 #include "urteleop/math/pose.hpp"
+
+#include <cstdio>
+#include <string>
 
 
 namespace urteleop::teleop {
@@ -11,9 +15,15 @@ namespace {
 
 using config::YamlReader;
 
+std::string short_number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", v);
+  return buffer;
+}
+
 void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   r.expect_keys(n, "robot", {"model", "series", "tcp_offset", "sim", "host", "script_port", "realtime_port",
-                             "rtde_port", "interface", "initial_q"});
+                             "rtde_port", "interface", "initial_q", "state_timeout_s"});
   if (n["model"]) {
     c.model = r.text(n["model"], "robot.model");
     if (!kinematics::parse_model(c.model)) r.fail(n["model"], "robot.model", "unknown model '" + c.model + "'");
@@ -21,7 +31,10 @@ void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   if (n["series"]) c.series = r.choice(n["series"], "robot.series", {"cb3", "e"});
   if (n["tcp_offset"]) c.tcp_offset = r.numbers<6>(n["tcp_offset"], "robot.tcp_offset");
   if (n["sim"]) c.use_sim = r.boolean(n["sim"], "robot.sim");
-  if (n["host"]) c.robot.host = r.text(n["host"], "robot.host");
+  if (n["host"]) {
+    c.robot.host = r.text(n["host"], "robot.host");
+    if (c.robot.host.empty()) r.fail(n["host"], "robot.host", "must not be empty");
+  }
   const auto port = [&](const char* key, std::uint16_t& out) {
     if (n[key]) out = static_cast<std::uint16_t>(r.integer(n[key], std::string("robot.") + key, 1, 65535));
   };
@@ -29,7 +42,23 @@ void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   port("realtime_port", c.robot.realtime_port);
   port("rtde_port", c.robot.rtde_port);
   if (n["interface"]) c.robot.state_interface = r.choice(n["interface"], "robot.interface", {"realtime", "rtde"});
-  if (n["initial_q"]) c.sim_initial_q = r.numbers<6>(n["initial_q"], "robot.initial_q");
+  if (n["state_timeout_s"]) {
+    c.robot.state_timeout_s = r.in_range(n["state_timeout_s"], "robot.state_timeout_s", kStateTimeoutRange);
+  }
+  if (n["initial_q"]) {
+    c.sim_initial_q = r.numbers<6>(n["initial_q"], "robot.initial_q");
+    // Against the model this file names (read above, whatever the key order), or the default.
+    const kinematics::RobotModel& model = kinematics::model(*kinematics::parse_model(c.model));
+    for (std::size_t i = 0; i < 6; ++i) {
+      const double q = (*c.sim_initial_q)[i];
+      if (q < model.q_min_rad[i] || q > model.q_max_rad[i]) {
+        r.fail(n["initial_q"][i], "robot.initial_q[" + std::to_string(i) + "]",
+               "joint " + std::to_string(i + 1) + " at " + short_number(q) + " rad is outside the " +
+                   std::string(model.name) + "'s limits [" + short_number(model.q_min_rad[i]) + ", " +
+                   short_number(model.q_max_rad[i]) + "]");
+      }
+    }
+  }
 }
 
 void read_limits(const YamlReader& r, const YAML::Node& n, MotionLimits& l) {
@@ -98,12 +127,8 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
                                       {"paper", "paper-speedl-only", "feedback", "servo", "joint"});
     c.teleop.controller = *parse_controller(name);
   }
-  if (n["rate_hz"]) {
-    const double rate = r.positive(n["rate_hz"], "control.rate_hz");
-    if (rate > 1000.0) r.fail(n["rate_hz"], "control.rate_hz", "must be at most 1000");
-    c.teleop.period_s = 1.0 / rate;
-  }
-  if (n["duration_s"]) c.duration_s = r.non_negative(n["duration_s"], "control.duration_s");
+  if (n["rate_hz"]) c.teleop.period_s = 1.0 / r.in_range(n["rate_hz"], "control.rate_hz", kRateRange);
+  if (n["duration_s"]) c.duration_s = r.in_range(n["duration_s"], "control.duration_s", kDurationRange);
   if (n["stop_acceleration"]) c.teleop.stop_acceleration_mps2 = r.positive(n["stop_acceleration"], "control.stop_acceleration");
   if (n["fifo_priority"]) c.fifo_priority = static_cast<int>(r.integer(n["fifo_priority"], "control.fifo_priority", 0, 99));
   const auto pos = [&](const char* key, double& out) {
@@ -120,8 +145,10 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   pos("position_gain", cc.position_gain_per_s);
   pos("rotation_gain", cc.rotation_gain_per_s);
   pos("speed_headroom", cc.speed_headroom);
-  pos("servo_lookahead", cc.servo_lookahead_s);
-  pos("servo_gain", cc.servo_gain);
+  if (n["servo_lookahead"]) {
+    cc.servo_lookahead_s = r.in_range(n["servo_lookahead"], "control.servo_lookahead", kServoLookaheadRange);
+  }
+  if (n["servo_gain"]) cc.servo_gain = r.in_range(n["servo_gain"], "control.servo_gain", kServoGainRange);
   if (n["correction_every"]) {
     cc.correction_every_cycles = static_cast<int>(r.integer(n["correction_every"], "control.correction_every", 1, 1000000));
   }
@@ -129,19 +156,34 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   if (n["wait_for_correction"]) cc.wait_for_correction = r.boolean(n["wait_for_correction"], "control.wait_for_correction");
 }
 
+void read_device(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
+  c.device = r.text(n, "device");
+  try {
+    device::check_device_spec(device::parse_device_spec(c.device));
+  } catch (const device::SpecError& e) {
+    r.fail(n, "device", e.what());
+  }
+}
+
 }  // namespace
 
 SessionConfig parse_session_config(const std::string& yaml_text, const std::string& source, SessionConfig base) {
   const YAML::Node root = YamlReader::load_text(yaml_text, source);
   const YamlReader r(source);
-  r.expect_keys(root, "", {"robot", "device", "control", "mapping", "log"});
-  if (root["robot"]) read_robot(r, root["robot"], base);
-  if (root["device"]) base.device = r.text(root["device"], "device");
-  if (root["control"]) read_control(r, root["control"], base);
-  if (root["mapping"]) read_mapping(r, root["mapping"], base.teleop.mapping);
-  if (const YAML::Node log = root["log"]) {
-    r.expect_keys(log, "log", {"csv"});
-    if (log["csv"]) base.log_path = r.text(log["csv"], "log.csv");
+  try {
+    r.expect_keys(root, "", {"robot", "device", "control", "mapping", "log"});
+    if (root["robot"]) read_robot(r, root["robot"], base);
+    if (root["device"]) read_device(r, root["device"], base);
+    if (root["control"]) read_control(r, root["control"], base);
+    if (root["mapping"]) read_mapping(r, root["mapping"], base.teleop.mapping);
+    if (const YAML::Node log = root["log"]) {
+      r.expect_keys(log, "log", {"csv"});
+      if (log["csv"]) base.log_path = r.text(log["csv"], "log.csv");
+    }
+  } catch (const YAML::Exception& e) {
+    // Every node is checked before it is converted; this is the backstop that keeps the file's name.
+    const std::string line = e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : "";
+    throw config::ConfigError(source + line + ": " + e.msg);
   }
   return base;
 }

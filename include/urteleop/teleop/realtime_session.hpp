@@ -36,6 +36,7 @@ struct RealtimeSessionConfig {
   double duration_s{0.0};  // 0: until stop is requested
   std::string log_path{};  // CSV telemetry; empty: none
   int fifo_priority{0};
+  double robot_timeout_s{0.0};  // no fresh robot state for this long ends the run (robot lost); 0: never
 };
 
 struct RealtimeSessionResult {
@@ -43,9 +44,12 @@ struct RealtimeSessionResult {
   SupervisorState final_state{SupervisorState::waiting_for_robot};
   std::string scheduling;  // what the control thread got (SCHED_FIFO or not)
   std::string log_path;
+  bool robot_lost{false};       // the run ended because the robot's state stopped coming
+  double last_fresh_state_s{0.0};  // session time of the last fresh state (when robot_lost)
 };
 
-/// Runs until the duration passed or `stop_requested` became true. `on_status` is called about
+/// Runs until the duration passed, `stop_requested` became true (noticed within about 0.1 s at
+/// any rate) or the robot was lost (no fresh state for `robot_timeout_s`). `on_status` is called about
 /// ten times a second from the calling thread (not the control thread). The arm is sent stopl
 /// on the way out, whatever ends the run.
 RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& link,

@@ -2,6 +2,7 @@
 // Everything a teleoperation session needs, as read from YAML (config/*.yaml) and overridden
 // from the command line. Every key is documented in docs/CONFIG.md.
 
+#include "urteleop/config/number_range.hpp"
 #include "urteleop/math/types.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
 
@@ -12,12 +13,24 @@
 
 namespace urteleop::teleop {
 
+/// The ranges of the session's bounded numbers: the YAML reader and the command line check
+/// against these same values (docs/CONFIG.md lists them).
+inline constexpr config::NumberRange kRateRange{1.0, 1000.0, "Hz"};
+// Long enough for any session, short enough that the end time in nanoseconds cannot overflow.
+inline constexpr config::NumberRange kDurationRange{0.0, 1e6, "s"};
+// The UR manual's servoj lookahead_time and gain.
+inline constexpr config::NumberRange kServoLookaheadRange{0.03, 0.2, "s"};
+inline constexpr config::NumberRange kServoGainRange{100.0, 2000.0, ""};
+// No fresh robot state for this long ends the run as a lost robot.
+inline constexpr config::NumberRange kStateTimeoutRange{0.05, 60.0, "s"};
+
 struct RobotEndpoint {
   std::string host{"127.0.0.1"};
   std::uint16_t script_port{30002};
   std::uint16_t realtime_port{30003};
   std::uint16_t rtde_port{30004};
   std::string state_interface{"realtime"};  // realtime | rtde
+  double state_timeout_s{0.5};  // no fresh state for this long: the robot is lost, the run ends
 };
 
 struct SessionConfig {
@@ -37,7 +50,7 @@ struct SessionConfig {
 };
 
 /// Reads `path` over `base`; keys absent keep base's values. Throws config::ConfigError naming
-/// file:line and key for unknown keys and bad values.
+/// file:line and key for unknown or repeated keys and bad values (the device spec included).
 SessionConfig load_session_config(const std::filesystem::path& path, SessionConfig base = {});
 SessionConfig parse_session_config(const std::string& yaml_text, const std::string& source,
                                    SessionConfig base = {});

@@ -1,0 +1,96 @@
+// The run's YAML configuration: every bad value, key or type is refused with file:line: key:
+// message (issue 10 items 4 and 9), and the documented range edges are accepted.
+
+#include "urteleop/teleop/session_config.hpp"
+
+#include "urteleop/config/config_error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace urteleop::teleop {
+namespace {
+
+// The error a text gives, or "accepted".
+std::string error_of(const std::string& yaml) {
+  try {
+    (void)parse_session_config(yaml, "take.yaml");
+  } catch (const ::urteleop::config::ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(SessionConfig, RateBelowOneHzIsRefusedAsOnTheCommandLine) {
+  EXPECT_EQ(error_of("control:\n  rate_hz: 0.05\n"),
+            "take.yaml:2: control.rate_hz: must be between 1 and 1000 Hz, got 0.05");
+  EXPECT_EQ(error_of("control:\n  rate_hz: 1001\n"),
+            "take.yaml:2: control.rate_hz: must be between 1 and 1000 Hz, got 1001");
+  EXPECT_NEAR(parse_session_config("control:\n  rate_hz: 1\n", "x").rate_hz(), 1.0, 1e-12);
+  EXPECT_NEAR(parse_session_config("control:\n  rate_hz: 1000\n", "x").rate_hz(), 1000.0, 1e-9);
+}
+
+TEST(SessionConfig, DurationsThatWouldOverflowAreRefused) {
+  EXPECT_EQ(error_of("control:\n  duration_s: 1e10\n"),
+            "take.yaml:2: control.duration_s: must be between 0 and 1e+06 s, got 1e10");
+  EXPECT_EQ(error_of("control:\n  duration_s: 1e308\n"),
+            "take.yaml:2: control.duration_s: must be between 0 and 1e+06 s, got 1e308");
+  EXPECT_EQ(parse_session_config("control:\n  duration_s: 1e6\n", "x").duration_s, 1e6);
+}
+
+TEST(SessionConfig, ServoParametersOutsideTheManualsRangesAreRefused) {
+  EXPECT_EQ(error_of("control:\n  servo_lookahead: 5\n"),
+            "take.yaml:2: control.servo_lookahead: must be between 0.03 and 0.2 s, got 5");
+  EXPECT_EQ(error_of("control:\n  servo_lookahead: 0.02\n").find("take.yaml:2: control.servo_lookahead:"), 0U);
+  EXPECT_EQ(error_of("control:\n  servo_gain: 1e308\n"),
+            "take.yaml:2: control.servo_gain: must be between 100 and 2000, got 1e308");
+  EXPECT_EQ(error_of("control:\n  servo_gain: 99\n").find("take.yaml:2: control.servo_gain:"), 0U);
+  const SessionConfig edges = parse_session_config("control:\n  servo_lookahead: 0.03\n  servo_gain: 2000\n", "x");
+  EXPECT_EQ(edges.teleop.controller_config.servo_lookahead_s, 0.03);
+  EXPECT_EQ(edges.teleop.controller_config.servo_gain, 2000.0);
+}
+
+TEST(SessionConfig, AKeyGivenTwiceIsRefusedNamingBothLines) {
+  EXPECT_EQ(error_of("control:\n  rate_hz: 100\n  rate_hz: 500\n"),
+            "take.yaml:3: control.rate_hz: given twice (first on line 2)");
+  EXPECT_EQ(error_of("robot:\n  sim: true\nrobot:\n  sim: false\n"), "take.yaml:3: robot: given twice (first on line 1)");
+}
+
+TEST(SessionConfig, AKeyGivenAsAListNamesTheFile) {
+  EXPECT_EQ(error_of("[robot, sim]: true\n"), "take.yaml:1: (top level): a key must be a plain name, not a list or a mapping");
+  EXPECT_EQ(error_of("control:\n  [rate_hz]: 100\n"),
+            "take.yaml:2: control: a key must be a plain name, not a list or a mapping");
+}
+
+TEST(SessionConfig, InitialJointsOutsideTheModelsLimitsAreRefused) {
+  EXPECT_EQ(error_of("robot:\n  initial_q: [0, -1.57, 0, -1.57, 0, 7]\n"),
+            "take.yaml:2: robot.initial_q[5]: joint 6 at 7 rad is outside the ur10's limits [-6.28319, 6.28319]");
+  // Checked against the model the file names, wherever the key is.
+  EXPECT_EQ(error_of("robot:\n  initial_q: [0, 0, 0, 0, 0, 100]\n  model: ur3\n"), "accepted");  // UR3 wrist 3 turns without end
+  EXPECT_EQ(error_of("robot:\n  initial_q: [0, -1.57, 0, -1.57, 0, 0]\n"), "accepted");
+}
+
+TEST(SessionConfig, AnEmptyHostIsRefused) {
+  EXPECT_EQ(error_of("robot:\n  host: \"\"\n"), "take.yaml:2: robot.host: must not be empty");
+}
+
+TEST(SessionConfig, ABadDeviceSpecNamesFileAndLine) {
+  EXPECT_EQ(error_of("device: 42\n").find("take.yaml:1: device: device spec '42': unknown device type '42'"), 0U)
+      << error_of("device: 42\n");
+  EXPECT_EQ(error_of("robot:\n  sim: true\ndevice: \"scripted:nope\"\n").find("take.yaml:3: device: "), 0U)
+      << error_of("device: \"scripted:nope\"\n");
+  EXPECT_NE(error_of("device: \"scripted:nope\"\n").find("unknown profile 'nope'"), std::string::npos);
+  EXPECT_EQ(error_of("device: scripted:random,rate=1e-9\n").find("take.yaml:1: device: "), 0U);
+  EXPECT_EQ(error_of("device: scripted:line,speed=fast\n"), "accepted");
+}
+
+TEST(SessionConfig, StateTimeoutIsReadWithinItsRange) {
+  EXPECT_EQ(parse_session_config("robot:\n  state_timeout_s: 2\n", "x").robot.state_timeout_s, 2.0);
+  EXPECT_EQ(SessionConfig{}.robot.state_timeout_s, 0.5);
+  EXPECT_EQ(error_of("robot:\n  state_timeout_s: 0\n"),
+            "take.yaml:2: robot.state_timeout_s: must be between 0.05 and 60 s, got 0");
+}
+
+}  // namespace
+}  // namespace urteleop::teleop
