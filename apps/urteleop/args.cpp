@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <optional>
 #include <system_error>
 
 namespace urteleop::app {
@@ -12,16 +13,21 @@ std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
   return s;
 }
+// The finite number `text` spells, or nullopt (NaN, inf, trailing text...).
+std::optional<double> finite_number(const std::string& text) {
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc{} || end != text.data() + text.size() || !std::isfinite(value)) return std::nullopt;
+  return value;
+}
+
 // A CLI11 check: empty when `text` is a finite number that `accept` takes, else the message.
 CLI::Validator number_check(const char* description, const char* requirement, bool (*accept)(double)) {
   return CLI::Validator(
       [requirement, accept](std::string& text) -> std::string {
-        double value = 0.0;
-        const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-        if (error != std::errc{} || end != text.data() + text.size() || !std::isfinite(value)) {
-          return "'" + text + "' is not a number";
-        }
-        return accept(value) ? std::string() : "must be " + std::string(requirement) + ", got " + text;
+        const std::optional<double> value = finite_number(text);
+        if (!value) return "'" + text + "' is not a number";
+        return accept(*value) ? std::string() : "must be " + std::string(requirement) + ", got " + text;
       },
       description);
 }
@@ -35,6 +41,16 @@ const CLI::Validator& non_negative_number() {
 const CLI::Validator& positive_number() {
   static const CLI::Validator check = number_check("NUMBER > 0", "more than 0", [](double v) { return v > 0.0; });
   return check;
+}
+
+CLI::Validator number_in(const config::NumberRange& range) {
+  return CLI::Validator(
+      [range](std::string& text) -> std::string {
+        const std::optional<double> value = finite_number(text);
+        if (!value) return "'" + text + "' is not a number";
+        return range.contains(*value) ? std::string() : range.requirement() + ", got " + text;
+      },
+      "NUMBER");
 }
 
 std::vector<double> parse_number_list(std::string_view argument, std::string_view text) {

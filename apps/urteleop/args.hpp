@@ -4,6 +4,8 @@
 
 #include "command.hpp"
 
+#include "urteleop/config/number_range.hpp"
+
 #include <array>
 #include <cstddef>
 #include <string>
@@ -16,6 +18,8 @@ namespace urteleop::app {
 /// a finite number ≥ 0, or > 0.
 const CLI::Validator& non_negative_number();
 const CLI::Validator& positive_number();
+/// A finite number within `range`, the same range the YAML reader checks.
+CLI::Validator number_in(const config::NumberRange& range);
 
 /// Parses "a,b,c" into finite doubles; `argument` names the option in error messages.
 std::vector<double> parse_number_list(std::string_view argument, std::string_view text);

@@ -35,7 +35,7 @@ Runner setup_demo(CLI::App& top) {
   return [options, compare]() {
     teleop::SessionConfig config = resolve_session(*options, demo_defaults());
     config.use_sim = true;
-    const SessionOutput output{!options->json, options->json};
+    const SessionOutput output{!options->json, options->json, "demo"};
     const std::atomic<bool>& stop = install_stop_signals();
     if (!*compare) {
       const SessionReport report = run_session(config, output, stop);
@@ -44,7 +44,7 @@ Runner setup_demo(CLI::App& top) {
       } else {
         std::printf("%s", summary_text(report).c_str());
       }
-      return kExitOk;
+      return report.robot_lost.empty() ? kExitOk : kExitFailure;
     }
     teleop::SessionConfig paper = config;
     paper.teleop.controller = teleop::ControllerKind::paper;
@@ -63,7 +63,7 @@ Runner setup_demo(CLI::App& top) {
     } else {
       std::printf("%s", compare_text(a, b).c_str());
     }
-    return kExitOk;
+    return a.robot_lost.empty() && b.robot_lost.empty() ? kExitOk : kExitFailure;
   };
 }
 

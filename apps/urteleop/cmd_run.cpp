@@ -15,17 +15,17 @@ Runner setup_run(CLI::App& top) {
   add_session_options(*run, *options, true);
   return [options]() {
     teleop::SessionConfig config = resolve_session(*options, {});
-    if (!config.use_sim && options->robot.empty() && options->config_file.empty()) {
+    if (!config.use_sim && !options->robot && options->config_file.empty()) {
       throw UsageError("say which robot: --robot HOST, --sim, or --config FILE");
     }
-    const SessionOutput output{!options->json, options->json};
+    const SessionOutput output{!options->json, options->json, "run"};
     const SessionReport report = run_session(config, output, install_stop_signals());
     if (options->json) {
       std::printf("%s\n", summary_json(report).dump(2).c_str());
     } else {
       std::printf("%s", summary_text(report).c_str());
     }
-    return kExitOk;
+    return report.robot_lost.empty() ? kExitOk : kExitFailure;
   };
 }
 

@@ -2,6 +2,7 @@
 
 #include "command.hpp"
 
+#include "urteleop/device/recording.hpp"
 #include "urteleop/device/spec.hpp"
 #include "urteleop/kinematics/kinematics.hpp"
 #include "urteleop/sim/server.hpp"
@@ -67,6 +68,8 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
     device = device::make_device(config.device);
   } catch (const device::SpecError& e) {
     throw UsageError(std::string("device: ") + e.what());
+  } catch (const device::RecordingError& e) {  // a malformed replay: FILE:LINE:COLUMN says where
+    throw UsageError(std::string("device: ") + e.what());
   }
 
   // The embedded simulator: every port ephemeral on loopback.
@@ -118,6 +121,7 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   rc.duration_s = config.duration_s;
   rc.log_path = config.log_path;
   rc.fifo_priority = config.fifo_priority;
+  rc.robot_timeout_s = config.robot.state_timeout_s;
 
   const bool live = output.live_status && !output.quiet && ::isatty(STDERR_FILENO) != 0;
   if (!output.quiet) {
@@ -135,6 +139,21 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   };
   report.result = teleop::run_realtime(*device, client, kin, rc, stop_requested, on_status);
   if (live) std::fprintf(stderr, "\n");
+  if (report.result.robot_lost) {
+    // Said at once, before anything is shut down: the one line an operator must not miss.
+    const ur::RobotClientStatus st = client.status();
+    const std::uint16_t state_port = client_config.state_interface == ur::StateInterface::rtde
+                                         ? client_config.rtde_port
+                                         : client_config.realtime_port;
+    const std::string why = st.connection == ur::ConnectionState::connected
+                                ? "no state for " + fixed(config.robot.state_timeout_s, 2) + " s"
+                                : "connection closed";
+    report.robot_lost = "lost the robot at " + client_config.host + ":" + std::to_string(state_port) + ": " + why +
+                        " after " + fixed(report.result.last_fresh_state_s, 1) + " s" +
+                        (st.last_error_text().empty() ? "" : " (" + std::string(st.last_error_text()) + ")");
+    std::fprintf(stderr, "%s: %s\n", output.command.c_str(), report.robot_lost.c_str());
+    std::fflush(stderr);
+  }
   device->stop();
   client.stop();
   if (server) server->stop();
@@ -173,6 +192,7 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["telemetry_dropped"] = s.telemetry_dropped;
   j["final_state"] = std::string(teleop::to_string(report.result.final_state));
   j["scheduling"] = report.result.scheduling;
+  if (!report.robot_lost.empty()) j["robot_lost"] = report.robot_lost;
   if (!report.result.log_path.empty()) j["log"] = report.result.log_path;
   return j;
 }

@@ -15,6 +15,7 @@ namespace urteleop::app {
 struct SessionOutput {
   bool live_status{true};  // a one-line status, redrawn, when stderr is a terminal
   bool quiet{false};       // no progress lines at all (JSON mode)
+  std::string command{"run"};  // prefixes the lost-robot line
 };
 
 struct SessionReport {
@@ -22,9 +23,11 @@ struct SessionReport {
   std::string controller;
   std::string device;
   std::string robot;  // "sim (ur10, cb3) at 127.0.0.1:40123" or the host
+  std::string robot_lost;  // "lost the robot at HOST:PORT: connection closed after 12.3 s"; empty if not
 };
 
-/// Runs the session described by `config` until its duration or `stop_requested`.
+/// Runs the session described by `config` until its duration, `stop_requested` or a lost robot
+/// (then `robot_lost` says why, and that line is on stderr at once, even in JSON mode).
 SessionReport run_session(const teleop::SessionConfig& config, const SessionOutput& output,
                           const std::atomic<bool>& stop_requested);
 

@@ -18,8 +18,9 @@ void add_session_options(CLI::App& app, SessionOptions& o, bool robot_options) {
   app.add_option("--device", o.device, "input device: touch[:NAME], spacemouse, scripted:PROFILE[,k=v...], replay:FILE");
   app.add_option("--controller", o.controller, "paper, paper-speedl-only, feedback, servo or joint")
       ->check(CLI::IsMember({"paper", "paper-speedl-only", "feedback", "servo", "joint"}));
-  app.add_option("--rate", o.rate_hz, "control rate in Hz (1..1000)")->check(CLI::Range(1.0, 1000.0));
-  app.add_option("--duration", o.duration_s, "seconds to run (0: until Ctrl-C)")->check(non_negative_number());
+  app.add_option("--rate", o.rate_hz, "control rate in Hz (1..1000)")->check(number_in(teleop::kRateRange));
+  app.add_option("--duration", o.duration_s, "seconds to run, up to 1e6 (0: until Ctrl-C)")
+      ->check(number_in(teleop::kDurationRange));
   app.add_option("--log", o.log, "write per-cycle telemetry to this CSV file (columns: docs/TELEMETRY.md)");
   app.add_flag("--json", o.json, "print the summary as JSON on stdout");
 }
@@ -31,20 +32,24 @@ teleop::SessionConfig resolve_session(const SessionOptions& o, teleop::SessionCo
   } catch (const config::ConfigError& e) {
     throw UsageError(e.what());  // bad input: exit status 2
   }
-  if (!o.robot.empty()) {
+  if (o.robot) {
+    if (o.robot->empty()) throw UsageError("--robot: the host must not be empty");
     c.use_sim = false;
-    c.robot.host = o.robot;
+    c.robot.host = *o.robot;
   }
   if (o.sim) c.use_sim = true;
-  if (!o.device.empty()) c.device = o.device;
+  if (o.device) {
+    if (o.device->empty()) throw UsageError("--device: the spec must not be empty");
+    c.device = *o.device;
+  }
   if (!o.controller.empty()) c.teleop.controller = *teleop::parse_controller(o.controller);
-  if (o.rate_hz > 0.0) c.teleop.period_s = 1.0 / o.rate_hz;
+  if (o.rate_hz) c.teleop.period_s = 1.0 / *o.rate_hz;
   if (o.duration_s) c.duration_s = *o.duration_s;
   if (!o.log.empty()) c.log_path = o.log;
   try {
-    (void)device::parse_device_spec(c.device);
+    device::check_device_spec(device::parse_device_spec(c.device));
   } catch (const device::SpecError& e) {
-    throw UsageError(std::string("device: ") + e.what());
+    throw UsageError(std::string(o.device ? "--device: " : "device: ") + e.what());
   }
   return c;
 }

@@ -12,11 +12,11 @@ namespace urteleop::app {
 
 struct SessionOptions {
   std::string config_file;
-  std::string robot;
+  std::optional<std::string> robot;   // given but empty is an error, not "absent"
   bool sim{false};
-  std::string device;
+  std::optional<std::string> device;
   std::string controller;
-  double rate_hz{0.0};
+  std::optional<double> rate_hz;
   std::optional<double> duration_s;
   std::string log;
   bool json{false};
