@@ -56,7 +56,7 @@ TEST(RunCli, BadConfigValueNamesFileLineAndKey) {
   const std::string path = write_temp("bad-value.yaml", "control:\n  rate_hz: -5\n");
   const auto r = run_cli("run --config " + path);
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find(path + ":2: control.rate_hz: must be > 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(path + ":2: control.rate_hz: must be between 1 and 1000 Hz, got -5"), std::string::npos) << r.err;
   std::remove(path.c_str());
 }
 
