@@ -41,42 +41,79 @@ std::string recording(const std::vector<std::string>& times) {
   return text;
 }
 
+// `urteleop sim` in its own process on ports the system chose, and a run configuration that
+// points at it (the run does not own it, so the test can kill or freeze it under the run).
+struct SeparateSim {
+  ChildProcess process{{"sim", "--dashboard-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                        "--realtime-port", "0", "--rtde-port", "0", "--duration", "120"}};
+  std::map<std::string, std::string> ports;
+  std::string config;
+
+  bool start(const std::string& name) {
+    if (!process.wait_for_text("rtde 127.0.0.1:", 20s)) return false;
+    const std::regex line{R"((\w+) 127\.0\.0\.1:([0-9]+))"};
+    for (std::sregex_iterator m(process.out().begin(), process.out().end(), line), end; m != end; ++m) {
+      ports[(*m)[1].str()] = (*m)[2].str();
+    }
+    if (!ports.count("secondary") || !ports.count("realtime")) return false;
+    config = write_temp(name, "robot:\n  host: 127.0.0.1\n  script_port: " + ports["secondary"] +
+                                  "\n  realtime_port: " + ports["realtime"] + "\n");
+    return true;
+  }
+  ~SeparateSim() {
+    if (!config.empty()) std::remove(config.c_str());
+  }
+};
+
+std::size_t occurrences(const std::string& text, const std::string& what) {
+  std::size_t count = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++count;
+  return count;
+}
+
 // Item 3: killing the simulator under a run used to leave it running silently to --duration
 // (forever with 0) and exiting 0.
 TEST(RunSafety, ALostRobotEndsTheRunAtOnceWithOneLineAndStatus1) {
-  ChildProcess sim({"sim", "--dashboard-port", "0", "--primary-port", "0", "--secondary-port", "0",
-                    "--realtime-port", "0", "--rtde-port", "0", "--duration", "120"});
-  ASSERT_TRUE(sim.wait_for_text("rtde 127.0.0.1:", 20s)) << sim.out() << sim.err();
-  std::map<std::string, std::string> ports;
-  const std::regex line{R"((\w+) 127\.0\.0\.1:([0-9]+))"};
-  for (std::sregex_iterator m(sim.out().begin(), sim.out().end(), line), end; m != end; ++m) {
-    ports[(*m)[1].str()] = (*m)[2].str();
-  }
-  ASSERT_TRUE(ports.count("secondary") && ports.count("realtime")) << sim.out();
-  const std::string config = write_temp("lost.yaml", "robot:\n  host: 127.0.0.1\n  script_port: " + ports["secondary"] +
-                                                         "\n  realtime_port: " + ports["realtime"] + "\n");
-  ChildProcess run({"run", "--config", config, "--duration", "0", "--device", "scripted:random,duration=100"});
+  SeparateSim sim;
+  ASSERT_TRUE(sim.start("lost.yaml")) << sim.process.out() << sim.process.err();
+  ChildProcess run({"run", "--config", sim.config, "--duration", "0", "--device", "scripted:random,duration=100"});
   ASSERT_TRUE(run.wait_for_text("teleoperating", 20s, true)) << run.err();
   std::this_thread::sleep_for(300ms);
   ASSERT_TRUE(run.running()) << run.err();
 
-  sim.signal(SIGKILL);
+  sim.process.signal(SIGKILL);
   const auto killed = std::chrono::steady_clock::now();
   const std::optional<int> status = run.wait_exit(10s);
   const double took_s = seconds_since(killed);
-  std::remove(config.c_str());
   ASSERT_TRUE(status.has_value()) << "run still going 10 s after the robot went away: " << run.err();
   EXPECT_EQ(*status, 1) << run.err();
   EXPECT_LT(took_s, 3.0);
-  const std::string expected = "run: lost the robot at 127.0.0.1:" + ports["realtime"] + ": connection closed after ";
+  const std::string expected =
+      "run: lost the robot at 127.0.0.1:" + sim.ports["realtime"] + ": connection closed after ";
   EXPECT_NE(run.err().find(expected), std::string::npos) << run.err();
-  std::size_t count = 0;
-  for (std::size_t at = run.err().find("lost the robot"); at != std::string::npos;
-       at = run.err().find("lost the robot", at + 1)) {
-    ++count;
-  }
-  EXPECT_EQ(count, 1U) << run.err();
+  EXPECT_EQ(occurrences(run.err(), "lost the robot"), 1U) << run.err();
   EXPECT_NE(run.out().find("summary:"), std::string::npos) << run.out();
+}
+
+// Item 3, the silent kind: the connection stays up (the simulator is frozen) but no state comes.
+TEST(RunSafety, ASilentRobotIsLostAfterTheStateTimeout) {
+  SeparateSim sim;
+  ASSERT_TRUE(sim.start("silent.yaml")) << sim.process.out() << sim.process.err();
+  ChildProcess run({"run", "--config", sim.config, "--duration", "0"});
+  ASSERT_TRUE(run.wait_for_text("teleoperating", 20s, true)) << run.err();
+  std::this_thread::sleep_for(300ms);
+  sim.process.signal(SIGSTOP);
+  const auto frozen = std::chrono::steady_clock::now();
+  const std::optional<int> status = run.wait_exit(10s);
+  const double took_s = seconds_since(frozen);
+  sim.process.signal(SIGKILL);
+  ASSERT_TRUE(status.has_value()) << run.err();
+  EXPECT_EQ(*status, 1) << run.err();
+  EXPECT_GE(took_s, 0.4);  // the default state_timeout_s, 0.5 s, less scheduling noise
+  EXPECT_LT(took_s, 3.0);
+  EXPECT_NE(run.err().find("run: lost the robot at 127.0.0.1:" + sim.ports["realtime"] + ": no state for 0.50 s after "),
+            std::string::npos)
+      << run.err();
 }
 
 // Item 4: the device thread slept to the next row, an hour away, and the run waited for it.
@@ -120,13 +157,16 @@ TEST(RunSafety, TheLowestRateStopsOnSigintWithinHalfASecond) {
 
 // Item 4: these were accepted and then hung.
 TEST(RunSafety, DeviceAndControlRatesBelowOneHzAreRefused) {
-  auto r = run_cli("run --sim --device scripted:random,rate=1e-9 --duration 1");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("--device: scripted:random,rate=1e-9: rate='1e-9': must be between 1 and 10000 Hz"),
+  // A child with a deadline: before the fix this run slept for 31 years instead of failing.
+  ChildProcess slow_device({"run", "--sim", "--device", "scripted:random,rate=1e-9", "--duration", "1"});
+  const std::optional<int> device_status = slow_device.wait_exit(15s);
+  ASSERT_TRUE(device_status.has_value()) << "still running 15 s into a 1 s run";
+  EXPECT_EQ(*device_status, 2);
+  EXPECT_NE(slow_device.err().find("--device: scripted:random,rate=1e-9: rate='1e-9': must be between 1 and 10000 Hz"),
             std::string::npos)
-      << r.err;
+      << slow_device.err();
   const std::string path = write_temp("slow.yaml", "robot:\n  sim: true\ncontrol:\n  rate_hz: 0.05\n");
-  r = run_cli("run --config " + path + " --duration 1");
+  const auto r = run_cli("run --config " + path + " --duration 1");
   std::remove(path.c_str());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find(path + ":4: control.rate_hz: must be between 1 and 1000 Hz, got 0.05"), std::string::npos) << r.err;
