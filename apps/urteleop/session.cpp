@@ -106,7 +106,17 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   ur::RobotClient client(client_config);
   client.start();
   if (!output.quiet) std::fprintf(stderr, "connecting to %s ...\n", report.robot.c_str());
-  if (!client.wait_for_state(std::chrono::milliseconds(5000))) {
+  // Waited for in short steps, so that Ctrl-C while connecting is not kept waiting 5 s.
+  bool have_state = false;
+  for (int waited_ms = 0; !have_state && waited_ms < 5000 && !stop_requested.load(); waited_ms += 50) {
+    have_state = client.wait_for_state(std::chrono::milliseconds(50));
+  }
+  if (!have_state && stop_requested.load()) {
+    client.stop();
+    if (server) server->stop();
+    return report;  // stopped before anything moved: no cycles, nothing to stop
+  }
+  if (!have_state) {
     const ur::RobotClientStatus st = client.status();
     throw std::runtime_error("no robot state from " + client_config.host + ":" +
                              std::to_string(client_config.realtime_port) + " within 5 s" +

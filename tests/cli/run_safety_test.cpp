@@ -7,6 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -27,6 +31,19 @@ std::string write_temp(const std::string& name, const std::string& text) {
   const std::string path = "/tmp/urteleop-safety-" + std::to_string(::getpid()) + "-" + name;
   std::ofstream(path) << text;
   return path;
+}
+
+// A loopback port nobody listens on: bound to port 0, noted, closed.
+int closed_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address);
+  socklen_t length = sizeof address;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
+  ::close(fd);
+  return ntohs(address.sin_port);
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
@@ -226,6 +243,22 @@ TEST(RunSafety, AReplayWithAbsurdTimeStepsIsRefusedNamingFileAndLine) {
   std::remove(take.c_str());
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find(take + ":3:1: time_s 1e-300: a step of 1e-300 s"), std::string::npos) << r.err;
+}
+
+// Ctrl-C while waiting for a robot that does not answer used to wait out the 5 s connect limit.
+TEST(RunSafety, SigintWhileConnectingStopsAtOnce) {
+  const std::string config = write_temp("nobody.yaml", "robot:\n  host: 127.0.0.1\n  realtime_port: " +
+                                                           std::to_string(closed_port()) + "\n");
+  ChildProcess run({"run", "--config", config, "--duration", "0"});
+  ASSERT_TRUE(run.wait_for_text("connecting to", 20s, true)) << run.err();
+  std::this_thread::sleep_for(200ms);
+  run.signal(SIGINT);
+  const auto interrupted = std::chrono::steady_clock::now();
+  const std::optional<int> status = run.wait_exit(10s);
+  std::remove(config.c_str());
+  ASSERT_TRUE(status.has_value()) << run.err();
+  EXPECT_EQ(*status, 0) << run.err();
+  EXPECT_LT(seconds_since(interrupted), 1.0);
 }
 
 }  // namespace
