@@ -2,7 +2,6 @@
 
 #include "command.hpp"
 
-#include "urteleop/device/recording.hpp"
 #include "urteleop/device/spec.hpp"
 #include "urteleop/kinematics/kinematics.hpp"
 #include "urteleop/sim/server.hpp"
@@ -67,8 +66,6 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   try {
     device = device::make_device(config.device);
   } catch (const device::SpecError& e) {
-    throw UsageError(std::string("device: ") + e.what());
-  } catch (const device::RecordingError& e) {  // a malformed replay: FILE:LINE:COLUMN says where
     throw UsageError(std::string("device: ") + e.what());
   }
 

@@ -241,7 +241,7 @@ TEST(RunSafety, AReplayWithAbsurdTimeStepsIsRefusedNamingFileAndLine) {
   const std::string take = write_temp("tiny.csv", recording({"0", "1e-300", "2e-300"}));
   const auto r = run_cli("run --sim --device replay:" + take + " --duration 1");
   std::remove(take.c_str());
-  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(r.status, 1) << r.err;  // a malformed recording is a file failure, as in `device show`
   EXPECT_NE(r.err.find(take + ":3:1: time_s 1e-300: a step of 1e-300 s"), std::string::npos) << r.err;
 }
 
