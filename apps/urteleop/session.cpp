@@ -103,7 +103,17 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   ur::RobotClient client(client_config);
   client.start();
   if (!output.quiet) std::fprintf(stderr, "connecting to %s ...\n", report.robot.c_str());
-  if (!client.wait_for_state(std::chrono::milliseconds(5000))) {
+  // Waited for in short steps, so that Ctrl-C while connecting is not kept waiting 5 s.
+  bool have_state = false;
+  for (int waited_ms = 0; !have_state && waited_ms < 5000 && !stop_requested.load(); waited_ms += 50) {
+    have_state = client.wait_for_state(std::chrono::milliseconds(50));
+  }
+  if (!have_state && stop_requested.load()) {
+    client.stop();
+    if (server) server->stop();
+    return report;  // stopped before anything moved: no cycles, nothing to stop
+  }
+  if (!have_state) {
     const ur::RobotClientStatus st = client.status();
     throw std::runtime_error("no robot state from " + client_config.host + ":" +
                              std::to_string(client_config.realtime_port) + " within 5 s" +
@@ -118,6 +128,7 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   rc.duration_s = config.duration_s;
   rc.log_path = config.log_path;
   rc.fifo_priority = config.fifo_priority;
+  rc.robot_timeout_s = config.robot.state_timeout_s;
 
   const bool live = output.live_status && !output.quiet && ::isatty(STDERR_FILENO) != 0;
   if (!output.quiet) {
@@ -135,6 +146,21 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   };
   report.result = teleop::run_realtime(*device, client, kin, rc, stop_requested, on_status);
   if (live) std::fprintf(stderr, "\n");
+  if (report.result.robot_lost) {
+    // Said at once, before anything is shut down: the one line an operator must not miss.
+    const ur::RobotClientStatus st = client.status();
+    const std::uint16_t state_port = client_config.state_interface == ur::StateInterface::rtde
+                                         ? client_config.rtde_port
+                                         : client_config.realtime_port;
+    const std::string why = st.connection == ur::ConnectionState::connected
+                                ? "no state for " + fixed(config.robot.state_timeout_s, 2) + " s"
+                                : "connection closed";
+    report.robot_lost = "lost the robot at " + client_config.host + ":" + std::to_string(state_port) + ": " + why +
+                        " after " + fixed(report.result.last_fresh_state_s, 1) + " s" +
+                        (st.last_error_text().empty() ? "" : " (" + std::string(st.last_error_text()) + ")");
+    std::fprintf(stderr, "%s: %s\n", output.command.c_str(), report.robot_lost.c_str());
+    std::fflush(stderr);
+  }
   device->stop();
   client.stop();
   if (server) server->stop();
@@ -173,6 +199,7 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["telemetry_dropped"] = s.telemetry_dropped;
   j["final_state"] = std::string(teleop::to_string(report.result.final_state));
   j["scheduling"] = report.result.scheduling;
+  if (!report.robot_lost.empty()) j["robot_lost"] = report.robot_lost;
   if (!report.result.log_path.empty()) j["log"] = report.result.log_path;
   return j;
 }
