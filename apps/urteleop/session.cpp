@@ -9,6 +9,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -16,6 +17,7 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace urteleop::app {
 
@@ -138,10 +140,13 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   }
   const auto on_status = [&](const teleop::StatusSnapshot& s) {
     if (!live) return;
-    std::fprintf(stderr, "\r%6.1f s  %5.1f Hz  cycle %6.1f us  error %7.3f mm %6.4f rad  %-3s  %-17s robot %s / %s   ",
+    // What holds the motion back, so that a slowed or stopped arm is never a mystery.
+    char held[160] = "";
+    if (teleop::describe_flags(s.flags, held, sizeof held) == 0) std::snprintf(held, sizeof held, "-");
+    std::fprintf(stderr, "\r%6.1f s  %5.1f Hz  cycle %6.1f us  error %7.3f mm %6.4f rad  %-3s  %-17s robot %s / %s  limits %-24s",
                  s.time_s, s.rate_hz, s.cycle_time_us, s.position_error_mm, s.rotation_error_rad,
                  s.engaged ? "ON" : "off", std::string(teleop::to_string(s.state)).c_str(),
-                 robot_mode_name(s.robot_mode), safety_mode_name(s.safety_mode));
+                 robot_mode_name(s.robot_mode), safety_mode_name(s.safety_mode), held);
     std::fflush(stderr);
   };
   report.result = teleop::run_realtime(*device, client, kin, rc, stop_requested, on_status);
@@ -166,6 +171,28 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   if (server) server->stop();
   return report;
 }
+
+namespace {
+
+// Cycles in which each limit, guard or check held the motion back, by its short name.
+std::vector<std::pair<std::string, std::uint64_t>> limited_list(const telemetry::RunSummary& s) {
+  std::vector<std::pair<std::string, std::uint64_t>> list;
+  for (std::size_t bit = 0; bit < s.flag_cycles.size(); ++bit) {
+    if (s.flag_cycles[bit] == 0) continue;
+    char name[64];
+    if (teleop::describe_flags(std::uint32_t{1} << bit, name, sizeof name) == 0) continue;
+    list.emplace_back(name, s.flag_cycles[bit]);
+  }
+  return list;
+}
+
+nlohmann::json limited_cycles(const telemetry::RunSummary& s) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, cycles] : limited_list(s)) j[name] = cycles;
+  return j;
+}
+
+}  // namespace
 
 nlohmann::json summary_json(const SessionReport& report) {
   const telemetry::RunSummary& s = report.result.summary;
@@ -198,6 +225,8 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["send_failures"] = s.send_failures;
   j["telemetry_dropped"] = s.telemetry_dropped;
   j["final_state"] = std::string(teleop::to_string(report.result.final_state));
+  j["limited_cycles"] = limited_cycles(s);
+  if (!report.result.implausible_reason.empty()) j["implausible_state"] = report.result.implausible_reason;
   j["scheduling"] = report.result.scheduling;
   if (!report.robot_lost.empty()) j["robot_lost"] = report.robot_lost;
   if (!report.result.log_path.empty()) j["log"] = report.result.log_path;
@@ -210,8 +239,8 @@ namespace {
 std::string table(const std::vector<const SessionReport*>& reports) {
   std::ostringstream out;
   const auto row = [&](const char* label, auto cell) {
-    char head[40];
-    std::snprintf(head, sizeof head, "  %-22s", label);
+    char head[48];
+    std::snprintf(head, sizeof head, "  %-28s", label);
     out << head;
     for (const SessionReport* r : reports) {
       char col[40];
@@ -249,6 +278,27 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   });
   row("corrections (movel)", [&](const SessionReport& r) { return std::to_string(sum(r).corrections); });
   row("final state", [](const SessionReport& r) { return std::string(teleop::to_string(r.result.final_state)); });
+  // One row per limit that acted in any of the runs: "joint-speed   312 cycles".
+  std::vector<std::string> names;
+  for (const SessionReport* r : reports) {
+    for (const auto& entry : limited_list(sum(*r))) {
+      if (std::find(names.begin(), names.end(), entry.first) == names.end()) names.push_back(entry.first);
+    }
+  }
+  for (const std::string& name : names) {
+    const std::string label = "limited: " + name;
+    row(label.c_str(), [&](const SessionReport& r) {
+      for (const auto& entry : limited_list(sum(r))) {
+        if (entry.first == name) return std::to_string(entry.second) + " cycles";
+      }
+      return std::string("0 cycles");
+    });
+  }
+  for (const SessionReport* r : reports) {
+    if (!r->result.implausible_reason.empty()) {
+      out << "  implausible robot state (" << r->controller << "): " << r->result.implausible_reason << "\n";
+    }
+  }
   return out.str();
 }
 

@@ -111,6 +111,7 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     s.rotation_error_rad = result.record.rotation_error_rad;
     s.engaged = result.state == SupervisorState::teleoperating;
     s.state = result.state;
+    s.flags = result.record.mapping_flags;
     s.robot_mode = result.robot_mode;
     s.safety_mode = result.safety_mode;
     s.missed_deadlines = info.missed_before;
@@ -142,6 +143,7 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
   result.summary = statistics.summary();
   result.final_state = static_cast<SupervisorState>(final_state.load());
   result.scheduling = runtime::to_string(thread.scheduling());
+  if (const char* why = teleop.last_implausible_reason()) result.implausible_reason = why;
   result.robot_lost = robot_lost.load(std::memory_order_relaxed);
   result.last_fresh_state_s = runtime::ns_to_s(timed_link.last_fresh_ns() - start_ns);
   return result;

@@ -62,7 +62,14 @@ void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
 }
 
 void read_limits(const YamlReader& r, const YAML::Node& n, MotionLimits& l) {
-  r.expect_keys(n, "mapping.limits", {"linear_speed", "angular_speed", "linear_acceleration", "angular_acceleration"});
+  r.expect_keys(n, "mapping.limits", {"linear_speed", "angular_speed", "linear_acceleration", "angular_acceleration",
+                                      "joint_speed_fraction", "joint_acceleration"});
+  if (n["joint_speed_fraction"]) {
+    l.joint_speed_fraction = r.in_range(n["joint_speed_fraction"], "mapping.limits.joint_speed_fraction", kJointSpeedFractionRange);
+  }
+  if (n["joint_acceleration"]) {
+    l.joint_acceleration_radps2 = r.in_range(n["joint_acceleration"], "mapping.limits.joint_acceleration", kJointAccelerationRange);
+  }
   if (n["linear_speed"]) l.linear_speed_mps = r.positive(n["linear_speed"], "mapping.limits.linear_speed");
   if (n["angular_speed"]) l.angular_speed_radps = r.positive(n["angular_speed"], "mapping.limits.angular_speed");
   if (n["linear_acceleration"]) {
@@ -144,7 +151,7 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   pos("correction_velocity", cc.correction_velocity);
   pos("position_gain", cc.position_gain_per_s);
   pos("rotation_gain", cc.rotation_gain_per_s);
-  pos("speed_headroom", cc.speed_headroom);
+  if (n["speed_headroom"]) cc.speed_headroom = r.in_range(n["speed_headroom"], "control.speed_headroom", kSpeedHeadroomRange);
   if (n["servo_lookahead"]) {
     cc.servo_lookahead_s = r.in_range(n["servo_lookahead"], "control.servo_lookahead", kServoLookaheadRange);
   }

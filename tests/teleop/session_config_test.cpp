@@ -92,5 +92,18 @@ TEST(SessionConfig, StateTimeoutIsReadWithinItsRange) {
             "take.yaml:2: robot.state_timeout_s: must be between 0.05 and 60 s, got 0");
 }
 
+TEST(SessionConfig, JointLimitsAndTheSpeedHeadroomHaveRanges) {
+  EXPECT_EQ(error_of("mapping:\n  limits:\n    joint_speed_fraction: 1.2\n"),
+            "take.yaml:3: mapping.limits.joint_speed_fraction: must be between 0.05 and 0.95, got 1.2");
+  EXPECT_EQ(error_of("mapping:\n  limits:\n    joint_acceleration: 0\n"),
+            "take.yaml:3: mapping.limits.joint_acceleration: must be between 0.1 and 100 rad/s^2, got 0");
+  EXPECT_EQ(error_of("control:\n  speed_headroom: 1.5\n"),
+            "take.yaml:2: control.speed_headroom: must be between 0.01 and 1, got 1.5");
+  const SessionConfig c = parse_session_config(
+      "mapping:\n  limits:\n    joint_speed_fraction: 0.5\n    joint_acceleration: 4\n", "x");
+  EXPECT_EQ(c.teleop.mapping.limits.joint_speed_fraction, 0.5);
+  EXPECT_EQ(c.teleop.mapping.limits.joint_acceleration_radps2, 4.0);
+}
+
 }  // namespace
 }  // namespace urteleop::teleop

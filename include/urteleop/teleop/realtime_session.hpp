@@ -26,6 +26,7 @@ struct StatusSnapshot {
   double rotation_error_rad{0.0};
   bool engaged{false};
   SupervisorState state{SupervisorState::waiting_for_robot};
+  std::uint32_t flags{0};         // the last cycle's MappingFlag bits: what held the motion back
   ur::RobotMode robot_mode{ur::RobotMode::disconnected};
   ur::SafetyMode safety_mode{ur::SafetyMode::normal};
   std::uint64_t missed_deadlines{0};
@@ -46,6 +47,7 @@ struct RealtimeSessionResult {
   std::string log_path;
   bool robot_lost{false};       // the run ended because the robot's state stopped coming
   double last_fresh_state_s{0.0};  // session time of the last fresh state (when robot_lost)
+  std::string implausible_reason;  // why the last implausible robot state was refused; empty: none
 };
 
 /// Runs until the duration passed, `stop_requested` became true (noticed within about 0.1 s at

@@ -21,6 +21,11 @@ inline constexpr config::NumberRange kDurationRange{0.0, 1e6, "s"};
 // The UR manual's servoj lookahead_time and gain.
 inline constexpr config::NumberRange kServoLookaheadRange{0.03, 0.2, "s"};
 inline constexpr config::NumberRange kServoGainRange{100.0, 2000.0, ""};
+// The feedback controller's speed caps: at most the limits (no command exceeds them anyway).
+inline constexpr config::NumberRange kSpeedHeadroomRange{0.01, 1.0, ""};
+// Commands keep joints under this fraction of the model's joint speed limits.
+inline constexpr config::NumberRange kJointSpeedFractionRange{0.05, 0.95, ""};
+inline constexpr config::NumberRange kJointAccelerationRange{0.1, 100.0, "rad/s^2"};
 // No fresh robot state for this long ends the run as a lost robot.
 inline constexpr config::NumberRange kStateTimeoutRange{0.05, 60.0, "s"};
 
