@@ -5,10 +5,20 @@
 namespace urteleop::sim::urscript {
 namespace {
 
-/// Deeper nesting than any real program uses; keeps the recursive descent (and the compiler's
-/// walk of the tree) off the stack limit. Each operator of a chain such as 1+2+3 counts as one
-/// level, since the chain becomes a tree that deep.
-constexpr int kMaxNesting = 500;
+/// Brackets, blocks and operators nested deeper than this are a compile error. Programs people
+/// and Polyscope write nest a few levels, a few tens at most, so 100 refuses nothing real. It
+/// bounds the recursion of the parser, the compiler's walk and the tree's destructor: a
+/// bracket level is the deepest kind, about 3.6 KiB of stack in the release build (measured:
+/// 360 KiB at 100 levels), so 100 stays near 1 MiB even with AddressSanitizer's larger frames,
+/// inside the smallest thread stack a compile may run on (2 MiB). 500 needed 1.7 MiB without
+/// sanitizers. Each operator of a chain such as 1+2+3 counts as one level, since the chain
+/// becomes a tree that deep.
+constexpr int kMaxNesting = 100;
+
+std::string too_deep() {
+  return "script nested too deeply: more than " + std::to_string(kMaxNesting) +
+         " levels of brackets, blocks or chained operators";
+}
 
 class Parser {
  public:
@@ -59,7 +69,7 @@ class Parser {
 
   struct DepthGuard {
     explicit DepthGuard(Parser& parser, SourcePos pos) : parser_(parser) {
-      if (++parser_.depth_ > kMaxNesting) throw CompileError(pos, "script nested too deeply");
+      if (++parser_.depth_ > kMaxNesting) throw CompileError(pos, too_deep());
     }
     ~DepthGuard() { --parser_.depth_; }
     DepthGuard(const DepthGuard&) = delete;
@@ -295,7 +305,7 @@ class Parser {
     const int depth_before = depth_;
     while (at(TokenKind::kw_or)) {
       const SourcePos pos = take().pos;
-      if (++depth_ > kMaxNesting) throw CompileError(pos, "script nested too deeply");
+      if (++depth_ > kMaxNesting) throw CompileError(pos, too_deep());
       left = logical(TokenKind::kw_or, std::move(left), and_expression(), pos);
     }
     depth_ = depth_before;
@@ -307,7 +317,7 @@ class Parser {
     const int depth_before = depth_;
     while (at(TokenKind::kw_and)) {
       const SourcePos pos = take().pos;
-      if (++depth_ > kMaxNesting) throw CompileError(pos, "script nested too deeply");
+      if (++depth_ > kMaxNesting) throw CompileError(pos, too_deep());
       left = logical(TokenKind::kw_and, std::move(left), not_expression(), pos);
     }
     depth_ = depth_before;
@@ -341,7 +351,7 @@ class Parser {
     const int depth_before = depth_;
     while (is_op(peek().kind)) {
       const Token& op = take();
-      if (++depth_ > kMaxNesting) throw CompileError(op.pos, "script nested too deeply");
+      if (++depth_ > kMaxNesting) throw CompileError(op.pos, too_deep());
       left = binary(op.kind, std::move(left), (this->*operand)(), op.pos);
     }
     depth_ = depth_before;

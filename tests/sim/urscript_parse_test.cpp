@@ -194,21 +194,35 @@ TEST(UrscriptParser, SyntaxErrorsHaveLineColumnAndMessage) {
 }
 
 TEST(UrscriptParser, DeepNestingIsAnErrorNotAStackOverflow) {
-  const std::string deep = "x = " + std::string(1000, '(') + "1" + std::string(1000, ')') + "\n";
-  const ScriptError e = compile_error(deep);
-  EXPECT_EQ(e.message(), "script nested too deeply");
+  const std::string kTooDeep =
+      "script nested too deeply: more than 100 levels of brackets, blocks or chained operators";
+  const auto parens = [](int n) { return "x = " + std::string(n, '(') + "1" + std::string(n, ')') + "\n"; };
+  const ScriptError e = compile_error(parens(1000));
+  EXPECT_EQ(e.message(), kTooDeep);
+  EXPECT_EQ(e.line, 1);
+  EXPECT_GT(e.column, 1);
+  // Far past the limit (a hostile script) the answer is the same error, not a crash.
+  EXPECT_EQ(compile_error(parens(200000)).message(), kTooDeep);
   std::string deep_ifs;
   for (int i = 0; i < 600; ++i) deep_ifs += "if True:\n";
   const ScriptError e2 = compile_error(deep_ifs);
-  EXPECT_EQ(e2.message(), "script nested too deeply");
+  EXPECT_EQ(e2.message(), kTooDeep);
+  EXPECT_EQ(e2.line, 100);  // the 100th if: one level below the script's own
   // A long operator chain is a deep tree too.
   std::string chain = "x = 1";
   for (int i = 0; i < 1000; ++i) chain += "+1";
-  EXPECT_EQ(compile_error(chain + "\n").message(), "script nested too deeply");
+  EXPECT_EQ(compile_error(chain + "\n").message(), kTooDeep);
+  // Up to the limit every kind compiles: brackets, blocks and chains 90 deep.
   std::string fine = "x = 1";
-  for (int i = 0; i < 200; ++i) fine += " + 1";
+  for (int i = 0; i < 90; ++i) fine += " + 1";
   CompileResult ok = compile_script(fine + "\ntextmsg(x)\n");
   EXPECT_TRUE(ok.ok()) << ok.error.message();
+  EXPECT_TRUE(compile_script(parens(90)).ok());
+  std::string ifs;
+  for (int i = 0; i < 90; ++i) ifs += "if True:\n";
+  ifs += "x = 1\n";
+  for (int i = 0; i < 90; ++i) ifs += "end\n";
+  EXPECT_TRUE(compile_script(ifs).ok()) << compile_script(ifs).error.message();
 }
 
 TEST(UrscriptCompiler, UnknownFunctionsAreCompileErrors) {
