@@ -46,6 +46,25 @@ struct SimOptions {
 
 bool given(const SimOptions& o, const char* name) { return o.app->count(name) > 0; }
 
+// The documented range of a time option, checked here so that the message names the flag
+// (`--delay: must be in [0, 10] s, got 1e+308`) instead of meaning "no fault" after overflowing.
+double seconds_in_range(const char* flag, double value, double max_s) {
+  if (!(value >= 0.0 && value <= max_s)) {
+    std::ostringstream message;
+    message << flag << ": must be in [0, " << max_s << "] s, got " << value;
+    throw UsageError(message.str());
+  }
+  return value;
+}
+
+std::uint32_t every_in_range(const char* flag, unsigned value) {
+  if (value > sim::kMaxFaultEveryN) {
+    throw UsageError(std::string(flag) + ": must be at most " + std::to_string(sim::kMaxFaultEveryN) +
+                     ", got " + std::to_string(value));
+  }
+  return value;
+}
+
 sim::ServerConfig build_config(const SimOptions& o) {
   sim::ServerConfig config{};
   if (!o.config_file.empty()) {
@@ -69,6 +88,9 @@ sim::ServerConfig build_config(const SimOptions& o) {
   if (given(o, "--host")) {
     config.host = o.host;
     config.allow_non_loopback = true;  // the user named the address explicitly
+    if (const std::string problem = sim::check_host(o.host, true); !problem.empty()) {
+      throw UsageError("--host: " + problem);
+    }
   }
   for (std::uint8_t i = 0; i < sim::kServerPortCount; ++i) {
     if (o.port_options[i]->count() > 0) {
@@ -76,18 +98,26 @@ sim::ServerConfig build_config(const SimOptions& o) {
     }
   }
   if (given(o, "--initial-q")) config.controller.initial_q_rad = parse_numbers<6>("--initial-q", o.initial_q);
-  if (given(o, "--unlock-delay")) config.unlock_delay_s = o.unlock_delay_s;
+  if (given(o, "--unlock-delay")) {
+    config.unlock_delay_s = seconds_in_range("--unlock-delay", o.unlock_delay_s, sim::kMaxUnlockDelay_s);
+  }
 
   sim::FaultPlan& f = config.faults;
-  if (given(o, "--script-latency")) f.script_start_latency_s = o.script_latency_s;
+  if (given(o, "--script-latency")) {
+    f.script_start_latency_s = seconds_in_range("--script-latency", o.script_latency_s, sim::kMaxScriptLatency_s);
+  }
   if (given(o, "--drop-probability")) f.drop_state.probability = o.drop_probability;
-  if (given(o, "--drop-every")) f.drop_state.every_n = o.drop_every;
+  if (given(o, "--drop-every")) f.drop_state.every_n = every_in_range("--drop-every", o.drop_every);
   if (given(o, "--delay-probability")) f.delay_state.probability = o.delay_probability;
-  if (given(o, "--delay-every")) f.delay_state.every_n = o.delay_every;
-  if (given(o, "--delay")) f.delay_s = o.delay_s;
+  if (given(o, "--delay-every")) f.delay_state.every_n = every_in_range("--delay-every", o.delay_every);
+  if (given(o, "--delay")) f.delay_s = seconds_in_range("--delay", o.delay_s, sim::kMaxPacketDelay_s);
   if (given(o, "--fault-seed")) f.seed = o.fault_seed;
-  if (given(o, "--disconnect-at")) f.disconnect_at_s = o.disconnect_at_s;
-  if (given(o, "--protective-stop-at")) f.protective_stop_at_s = o.protective_stop_at_s;
+  if (given(o, "--disconnect-at")) {
+    f.disconnect_at_s = seconds_in_range("--disconnect-at", o.disconnect_at_s, sim::kMaxFaultTime_s);
+  }
+  if (given(o, "--protective-stop-at")) {
+    f.protective_stop_at_s = seconds_in_range("--protective-stop-at", o.protective_stop_at_s, sim::kMaxFaultTime_s);
+  }
   if (given(o, "--disconnect-ports")) {
     std::uint8_t mask = 0;
     std::stringstream list{o.disconnect_ports};
@@ -158,9 +188,9 @@ Runner setup_sim(CLI::App& top) {
   sim->add_option("--initial-q", o->initial_q, "initial joint angles Q1,...,Q6 (rad)");
   sim->add_option("--duration", o->duration_s, "stop after this many seconds of controller time")
       ->check(positive_number());
-  sim->add_option("--unlock-delay", o->unlock_delay_s, "seconds before a protective stop can be unlocked (5)")
+  sim->add_option("--unlock-delay", o->unlock_delay_s, "seconds before a protective stop can be unlocked (5; 0-3600)")
       ->check(non_negative_number());
-  sim->add_option("--script-latency", o->script_latency_s, "fault: delay before a received script starts (s)")
+  sim->add_option("--script-latency", o->script_latency_s, "fault: delay before a received script starts (s, 0-60)")
       ->check(non_negative_number());
   sim->add_option("--drop-probability", o->drop_probability, "fault: probability a cycle's state packets are dropped")
       ->check(CLI::Range(0.0, 1.0));
@@ -168,14 +198,14 @@ Runner setup_sim(CLI::App& top) {
   sim->add_option("--delay-probability", o->delay_probability, "fault: probability a cycle's state packets are delayed")
       ->check(CLI::Range(0.0, 1.0));
   sim->add_option("--delay-every", o->delay_every, "fault: delay the state packets of every N-th cycle");
-  sim->add_option("--delay", o->delay_s, "fault: how long delayed packets are held (s, default 0.05)")
+  sim->add_option("--delay", o->delay_s, "fault: how long delayed packets are held (s, default 0.05; 0-10)")
       ->check(non_negative_number());
   sim->add_option("--fault-seed", o->fault_seed, "fault: seed of the drop/delay probabilities (1)");
-  sim->add_option("--disconnect-at", o->disconnect_at_s, "fault: close client connections at this time (s)")
+  sim->add_option("--disconnect-at", o->disconnect_at_s, "fault: close client connections at this time (s, 0-1e6)")
       ->check(non_negative_number());
   sim->add_option("--disconnect-ports", o->disconnect_ports,
                   "fault: which ports --disconnect-at closes, e.g. realtime,rtde (default all)");
-  sim->add_option("--protective-stop-at", o->protective_stop_at_s, "fault: raise a protective stop at this time (s)")
+  sim->add_option("--protective-stop-at", o->protective_stop_at_s, "fault: raise a protective stop at this time (s, 0-1e6)")
       ->check(non_negative_number());
   return [o]() { return run_sim(*o); };
 }

@@ -17,10 +17,19 @@ std::uint64_t cycle_at(double time_s, double period_s) {
   return cycles <= 1.0 ? 0 : static_cast<std::uint64_t>(cycles) - 1;
 }
 
-std::string check_time(const char* name, double value) {
-  if (!std::isfinite(value) || value < 0.0) {
+std::string check_time(const char* name, double value, double max_s) {
+  if (!(value >= 0.0 && value <= max_s)) {
     std::ostringstream out;
-    out << name << ": must be a finite number of seconds >= 0, got " << value;
+    out << name << ": must be in [0, " << max_s << "] s, got " << value;
+    return out.str();
+  }
+  return {};
+}
+
+std::string check_every(const char* name, std::uint32_t value) {
+  if (value > kMaxFaultEveryN) {
+    std::ostringstream out;
+    out << name << ": must be at most " << kMaxFaultEveryN << ", got " << value;
     return out.str();
   }
   return {};
@@ -51,12 +60,14 @@ std::optional<ServerPort> parse_server_port(std::string_view name) {
 
 std::string validate(const FaultPlan& plan) {
   for (const std::string& error :
-       {check_time("script_latency", plan.script_start_latency_s),
+       {check_time("script_latency", plan.script_start_latency_s, kMaxScriptLatency_s),
         check_probability("drop_probability", plan.drop_state.probability),
+        check_every("drop_every", plan.drop_state.every_n),
         check_probability("delay_probability", plan.delay_state.probability),
-        check_time("delay", plan.delay_s),
-        check_time("disconnect_at", plan.disconnect_at_s.value_or(0.0)),
-        check_time("protective_stop_at", plan.protective_stop_at_s.value_or(0.0))}) {
+        check_every("delay_every", plan.delay_state.every_n),
+        check_time("delay", plan.delay_s, kMaxPacketDelay_s),
+        check_time("disconnect_at", plan.disconnect_at_s.value_or(0.0), kMaxFaultTime_s),
+        check_time("protective_stop_at", plan.protective_stop_at_s.value_or(0.0), kMaxFaultTime_s)}) {
     if (!error.empty()) return error;
   }
   if ((plan.disconnect_ports & ~kAllServerPorts) != 0 || plan.disconnect_ports == 0) {

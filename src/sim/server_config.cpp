@@ -3,11 +3,14 @@
 #include "urteleop/config/yaml_reader.hpp"
 #include "urteleop/kinematics/model.hpp"
 
+#include <asio/ip/address.hpp>
+
 #include <charconv>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <map>
+#include <sstream>
 #include <system_error>
 
 namespace urteleop::sim {
@@ -54,6 +57,17 @@ class Reader : public config::YamlReader {
     return value;
   }
 
+  /// A number in [0, max]: seconds of a fault or delay, a noise level.
+  double in_range(const YAML::Node& node, const std::string& key, double max, const char* unit) const {
+    const double value = number(node, key);
+    if (!(value >= 0.0 && value <= max)) {
+      std::ostringstream limit;
+      limit << max;
+      fail(node, key, "must be in [0, " + limit.str() + "]" + unit + ", got " + node.Scalar());
+    }
+    return value;
+  }
+
   using Handler = std::function<void(const YAML::Node&, const std::string&)>;
 
   void mapping(const YAML::Node& node, const std::string& prefix,
@@ -92,20 +106,22 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
   }();
 
   const std::map<std::string, Reader::Handler> fault_keys{
-      {"script_latency", [&](auto& n, auto& k) { f.script_start_latency_s = in.non_negative(n, k); }},
+      {"script_latency", [&](auto& n, auto& k) {
+         f.script_start_latency_s = in.in_range(n, k, kMaxScriptLatency_s, " s");
+       }},
       {"drop_probability", [&](auto& n, auto& k) { f.drop_state.probability = in.probability(n, k); }},
       {"drop_every", [&](auto& n, auto& k) {
-         f.drop_state.every_n = static_cast<std::uint32_t>(in.integer(n, k, 1U << 30U));
+         f.drop_state.every_n = static_cast<std::uint32_t>(in.integer(n, k, kMaxFaultEveryN));
        }},
       {"delay_probability", [&](auto& n, auto& k) { f.delay_state.probability = in.probability(n, k); }},
       {"delay_every", [&](auto& n, auto& k) {
-         f.delay_state.every_n = static_cast<std::uint32_t>(in.integer(n, k, 1U << 30U));
+         f.delay_state.every_n = static_cast<std::uint32_t>(in.integer(n, k, kMaxFaultEveryN));
        }},
-      {"delay", [&](auto& n, auto& k) { f.delay_s = in.non_negative(n, k); }},
+      {"delay", [&](auto& n, auto& k) { f.delay_s = in.in_range(n, k, kMaxPacketDelay_s, " s"); }},
       {"seed", [&](auto& n, auto& k) {
          f.seed = in.integer(n, k, std::numeric_limits<std::uint64_t>::max());
        }},
-      {"disconnect_at", [&](auto& n, auto& k) { f.disconnect_at_s = in.non_negative(n, k); }},
+      {"disconnect_at", [&](auto& n, auto& k) { f.disconnect_at_s = in.in_range(n, k, kMaxFaultTime_s, " s"); }},
       {"disconnect_ports", [&](const YAML::Node& n, const std::string& k) {
          if (!n.IsSequence() || n.size() == 0) in.fail(n, k, "expected a list of port names");
          std::uint8_t mask = 0;
@@ -119,7 +135,9 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
          }
          f.disconnect_ports = mask;
        }},
-      {"protective_stop_at", [&](auto& n, auto& k) { f.protective_stop_at_s = in.non_negative(n, k); }},
+      {"protective_stop_at", [&](auto& n, auto& k) {
+         f.protective_stop_at_s = in.in_range(n, k, kMaxFaultTime_s, " s");
+       }},
   };
 
   const std::map<std::string, Reader::Handler> top_keys{
@@ -138,7 +156,11 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
            in.fail(n, k, "expected cb3 or e, got '" + s + "'");
          }
        }},
-      {"host", [&](auto& n, auto& k) { c.host = in.text(n, k); }},
+      {"host", [&](auto& n, auto& k) {
+         // A file alone never exposes the simulator on a network: only --host can.
+         c.host = in.text(n, k);
+         if (const std::string problem = check_host(c.host, false); !problem.empty()) in.fail(n, k, problem);
+       }},
       {"ports", [&](auto& n, auto& k) { in.mapping(n, k, port_keys); }},
       {"initial_q", [&](const YAML::Node& n, const std::string& k) {
          if (!n.IsSequence() || n.size() != 6) in.fail(n, k, "expected a list of 6 joint angles (rad)");
@@ -156,8 +178,10 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
            in.fail(n, k, "expected running, idle or power_off, got '" + s + "'");
          }
        }},
-      {"servo_lag", [&](auto& n, auto& k) { c.controller.servo_lag_s = in.non_negative(n, k); }},
-      {"encoder_noise", [&](auto& n, auto& k) { c.controller.encoder_noise_rad = in.non_negative(n, k); }},
+      {"servo_lag", [&](auto& n, auto& k) { c.controller.servo_lag_s = in.in_range(n, k, kMaxServoLag_s, " s"); }},
+      {"encoder_noise", [&](auto& n, auto& k) {
+         c.controller.encoder_noise_rad = in.in_range(n, k, kMaxEncoderNoise_rad, " rad");
+       }},
       {"seed", [&](auto& n, auto& k) {
          c.controller.seed = in.integer(n, k, std::numeric_limits<std::uint64_t>::max());
        }},
@@ -166,10 +190,10 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
          if (c.client_buffer_bytes < 4096) in.fail(n, k, "must be at least 4096");
        }},
       {"client_stall_timeout", [&](auto& n, auto& k) {
-         c.client_stall_timeout_s = in.non_negative(n, k);
+         c.client_stall_timeout_s = in.in_range(n, k, kMaxClientStallTimeout_s, " s");
          if (c.client_stall_timeout_s <= 0) in.fail(n, k, "must be > 0");
        }},
-      {"unlock_delay", [&](auto& n, auto& k) { c.unlock_delay_s = in.non_negative(n, k); }},
+      {"unlock_delay", [&](auto& n, auto& k) { c.unlock_delay_s = in.in_range(n, k, kMaxUnlockDelay_s, " s"); }},
       {"faults", [&](auto& n, auto& k) { in.mapping(n, k, fault_keys); }},
   };
   in.mapping(root, "", top_keys);
@@ -180,17 +204,37 @@ ServerConfig load_server_config(const std::filesystem::path& file, ServerConfig 
   return parse_server_config(Reader::read_file(file), file.string(), std::move(base));
 }
 
+std::string check_host(const std::string& host, bool allow_non_loopback) {
+  if (host.empty()) return "must not be empty";
+  if (host == "localhost") return {};
+  asio::error_code error;
+  const asio::ip::address address = asio::ip::make_address(host, error);
+  if (error) return "'" + host + "' is not a numeric IPv4 or IPv6 address (names other than localhost are not resolved)";
+  if (!address.is_loopback() && !allow_non_loopback) {
+    return "'" + host + "' is not a loopback address; only --host on the command line can bind it";
+  }
+  return {};
+}
+
 std::string validate(const ServerConfig& config) {
-  if (config.host.empty()) return "host: must not be empty";
+  if (const std::string problem = check_host(config.host, config.allow_non_loopback); !problem.empty()) {
+    return "host: " + problem;
+  }
   for (const double q : config.controller.initial_q_rad) {
     if (!std::isfinite(q)) return "initial_q: must be finite";
   }
   if (config.client_buffer_bytes < 4096) return "client_buffer_bytes: must be at least 4096";
-  if (!(config.client_stall_timeout_s > 0) || !std::isfinite(config.client_stall_timeout_s)) {
-    return "client_stall_timeout: must be a finite number > 0";
+  if (!(config.client_stall_timeout_s > 0 && config.client_stall_timeout_s <= kMaxClientStallTimeout_s)) {
+    return "client_stall_timeout: must be in (0, 3600] s";
   }
-  if (!(config.unlock_delay_s >= 0) || !std::isfinite(config.unlock_delay_s)) {
-    return "unlock_delay: must be a finite number >= 0";
+  if (!(config.unlock_delay_s >= 0 && config.unlock_delay_s <= kMaxUnlockDelay_s)) {
+    return "unlock_delay: must be in [0, 3600] s";
+  }
+  if (!(config.controller.servo_lag_s >= 0 && config.controller.servo_lag_s <= kMaxServoLag_s)) {
+    return "servo_lag: must be in [0, 1] s";
+  }
+  if (!(config.controller.encoder_noise_rad >= 0 && config.controller.encoder_noise_rad <= kMaxEncoderNoise_rad)) {
+    return "encoder_noise: must be in [0, 0.1] rad";
   }
   return validate(config.faults);
 }

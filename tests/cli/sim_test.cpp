@@ -77,12 +77,71 @@ TEST(CliSim, AConfigurationFileIsApplied) {
   std::remove(path.c_str());
 }
 
-TEST(CliSim, ANonLoopbackHostFromAFileIsRefused) {
-  const std::string path = write_file("host.yaml", "host: 0.0.0.0\n");
-  const auto r = run_cli("sim --config " + path + " " + kEphemeral + " --duration 0.1");
-  EXPECT_EQ(r.status, 1);
+TEST(CliSim, ANonLoopbackHostFromAFileIsAUsageErrorNamingFileLineAndKey) {
+  const std::string path = write_file("host.yaml", "series: cb3\nhost: 0.0.0.0\n");
+  auto r = run_cli("sim --config " + path + " " + kEphemeral + " --duration 0.1");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(path + ":2: host: '0.0.0.0' is not a loopback address"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--host"), std::string::npos) << r.err;
   std::remove(path.c_str());
+  const std::string name = write_file("name.yaml", "host: example.com\n");
+  r = run_cli("sim --config " + name + " " + kEphemeral + " --duration 0.1");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(name + ":1: host:"), std::string::npos) << r.err;
+  std::remove(name.c_str());
+  r = run_cli("sim --host example.com " + kEphemeral + " --duration 0.1");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("--host: 'example.com' is not a numeric"), std::string::npos) << r.err;
+}
+
+TEST(CliSim, FaultAndLatencyFlagsOutsideTheirRangesAreUsageErrorsNamingTheFlag) {
+  struct Case {
+    const char* args;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"--script-latency 1e308", "--script-latency: must be in [0, 60] s, got 1e+308"},
+      {"--delay 1e308", "--delay: must be in [0, 10] s, got 1e+308"},
+      {"--delay 11", "--delay: must be in [0, 10] s, got 11"},
+      {"--disconnect-at 1e300", "--disconnect-at: must be in [0, 1e+06] s"},
+      {"--protective-stop-at 2e6", "--protective-stop-at: must be in [0, 1e+06] s"},
+      {"--unlock-delay 1e9", "--unlock-delay: must be in [0, 3600] s"},
+      {"--drop-every 4000000000", "--drop-every: must be at most 1073741824"},
+      {"--script-latency nan", "--script-latency"},
+      {"--delay -1", "--delay"},
+  };
+  for (const Case& c : cases) {
+    const auto r = run_cli(std::string("sim ") + c.args + " " + kEphemeral + " --duration 0.1");
+    EXPECT_EQ(r.status, 2) << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
+  }
+  // The ends of the ranges are fine.
+  const auto r = run_cli("sim --script-latency 60 --delay 10 --delay-every 5 " + kEphemeral + " --duration 0.1");
+  EXPECT_EQ(r.status, 0) << r.err;
+}
+
+TEST(CliSim, FaultAndLatencyKeysOutsideTheirRangesNameFileLineAndKey) {
+  struct Case {
+    const char* yaml;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"faults:\n  script_latency: 1e308\n", ":2: faults.script_latency: must be in [0, 60] s, got 1e308"},
+      {"faults:\n  seed: 3\n  delay: 1e308\n", ":3: faults.delay: must be in [0, 10] s, got 1e308"},
+      {"faults:\n  disconnect_at: 1e7\n", ":2: faults.disconnect_at: must be in [0, 1e+06] s"},
+      {"faults:\n  protective_stop_at: -1\n", ":2: faults.protective_stop_at:"},
+      {"unlock_delay: 1e308\n", ":1: unlock_delay: must be in [0, 3600] s"},
+      {"client_stall_timeout: 1e308\n", ":1: client_stall_timeout: must be in [0, 3600] s"},
+      {"servo_lag: 1e308\n", ":1: servo_lag: must be in [0, 1] s"},
+      {"encoder_noise: 5\n", ":1: encoder_noise: must be in [0, 0.1] rad"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = write_file("range.yaml", c.yaml);
+    const auto r = run_cli("sim --config " + path + " " + kEphemeral + " --duration 0.1");
+    EXPECT_EQ(r.status, 2) << c.yaml << ": " << r.err;
+    EXPECT_NE(r.err.find(path + c.message), std::string::npos) << c.yaml << ": " << r.err;
+    std::remove(path.c_str());
+  }
 }
 
 TEST(CliSim, StopsCleanlyOnSigterm) {

@@ -33,6 +33,14 @@ struct PacketFault {
   bool enabled() const { return probability > 0.0 || every_n > 0; }
 };
 
+/// The ranges a plan's values must be in (docs/SIMULATOR_SERVER.md, "Faults"); outside them a
+/// value is a configuration error, never silently "no fault" (a huge time would overflow the
+/// cycle count it becomes).
+inline constexpr double kMaxScriptLatency_s = 60.0;
+inline constexpr double kMaxPacketDelay_s = 10.0;
+inline constexpr double kMaxFaultTime_s = 1e6;  // disconnect_at, protective_stop_at
+inline constexpr std::uint32_t kMaxFaultEveryN = 1U << 30U;
+
 struct FaultPlan {
   /// Extra delay between a script's arrival and its start (virtual seconds).
   double script_start_latency_s{0.0};

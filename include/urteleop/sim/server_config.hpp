@@ -29,6 +29,12 @@ struct ServerPorts {
   static ServerPorts ephemeral() { return {0, 0, 0, 0, 0}; }
 };
 
+/// Ranges of the server's own values (docs/SIMULATOR_SERVER.md, "Configuration file").
+inline constexpr double kMaxUnlockDelay_s = 3600.0;
+inline constexpr double kMaxClientStallTimeout_s = 3600.0;
+inline constexpr double kMaxServoLag_s = 1.0;
+inline constexpr double kMaxEncoderNoise_rad = 0.1;
+
 struct ServerConfig {
   /// Numeric IPv4/IPv6 address or "localhost".
   std::string host{"127.0.0.1"};
@@ -59,5 +65,9 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
 
 /// Empty when usable; otherwise a message naming the bad field.
 std::string validate(const ServerConfig& config);
+
+/// Empty when `host` is a numeric address or "localhost" that may be bound: a loopback address,
+/// or any address when `allow_non_loopback`; otherwise what is wrong with it.
+std::string check_host(const std::string& host, bool allow_non_loopback);
 
 }  // namespace urteleop::sim
