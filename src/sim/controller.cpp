@@ -40,48 +40,86 @@ std::string_view Controller::program_name() const {
 // --- Scripts -----------------------------------------------------------------------------------
 
 bool Controller::submit_script(std::string_view text) {
-  retired_.reset();  // free a finished program here, off the cycle
+  // This caller compiles here anyway: free what retired meanwhile here too.
+  for (auto& slot : retired_) slot.reset();
+  return submit_compiled(compile_script(text, options_.script_limits), text);
+}
+
+bool Controller::submit_compiled(CompileResult compiled, std::string_view text) {
   ScriptRecord record;
   record.sequence = scripts_received_++;
   record.cycle = model_.state().cycle;
   record.time_s = model_.state().time_s;
-  record.text.assign(text);
-  const bool accepted = start_program(text, &record);
-  if (options_.script_log_capacity > 0) {
-    if (script_log_.size() == options_.script_log_capacity) script_log_.pop_front();
-    script_log_.push_back(std::move(record));
+  bool accepted = false;
+  if (const std::string_view why = refusal(); !why.empty()) {
+    push_message(ControllerMessage::Kind::error, why);
+  } else if (!compiled.ok()) {
+    push_message(ControllerMessage::Kind::error, compiled.error.message(), compiled.error.line,
+                 compiled.error.column);
+  } else {
+    start(std::move(*compiled.program));
+    compiled.program.reset();  // moved from: nothing left to free
+    accepted = true;
+  }
+  // A refused program is not kept: give it back with the others instead of freeing it here.
+  if (compiled.program) retire(compiled.program);
+  if (options_.script_log_capacity > 0 && !text.empty()) {
+    record.text.assign(text);
+    record.accepted = accepted;
+    log_script(std::move(record));
   }
   return accepted;
 }
 
-bool Controller::start_program(std::string_view text, ScriptRecord* record) {
-  const ControllerState& s = model_.state();
-  if (s.safety_mode == SafetyMode::protective_stop) {
-    push_message(ControllerMessage::Kind::error,
-                 "script refused: protective stop (unlock protective stop first)");
-    return false;
+void Controller::log_script(ScriptRecord record) {
+  script_log_bytes_ += record.text.size();
+  script_log_.push_back(std::move(record));
+  while (!script_log_.empty() && (script_log_.size() > options_.script_log_capacity ||
+                                  script_log_bytes_ > options_.script_log_max_bytes)) {
+    script_log_bytes_ -= script_log_.front().text.size();
+    script_log_.pop_front();
+  }
+}
+
+bool Controller::take_retired(std::optional<Program>& out) {
+  for (auto& slot : retired_) {
+    if (slot) {
+      out = std::move(slot);
+      slot.reset();
+      return true;
+    }
+  }
+  return false;
+}
+
+void Controller::retire(std::optional<Program>& program) {
+  if (!program) return;
+  auto free_slot = std::find_if(retired_.begin(), retired_.end(), [](const auto& p) { return !p; });
+  if (free_slot == retired_.end()) {
+    free_slot = retired_.begin();  // nobody takes them: destroy one here
+    free_slot->reset();
+  }
+  *free_slot = std::move(program);
+  program.reset();
+}
+
+std::string_view Controller::refusal() const {
+  if (model_.state().safety_mode == SafetyMode::protective_stop) {
+    return "script refused: protective stop (unlock protective stop first)";
   }
   if (!model_.motion_allowed()) {
-    push_message(ControllerMessage::Kind::error,
-                 "script refused: robot not running (power on and release the brakes first)");
-    return false;
+    return "script refused: robot not running (power on and release the brakes first)";
   }
-  CompileResult compiled = compile_script(text, options_.script_limits);
-  if (!compiled.ok()) {
-    push_message(ControllerMessage::Kind::error, compiled.error.message(), compiled.error.line,
-                 compiled.error.column);
-    return false;
-  }
+  return {};
+}
+
+void Controller::start(Program program) {
   if (program_) end_program(/*aborted=*/true);  // a new script aborts the running program
-  program_ = std::move(compiled.program);
+  retire(replay_);  // the new program is the one play() repeats from now on
+  program_ = std::move(program);
   paused_ = false;
   model_.set_program_running(true);
   push_message(ControllerMessage::Kind::program_started, program_->name());
-  if (record != nullptr) {
-    record->accepted = true;
-    last_accepted_script_ = record->text;
-  }
-  return true;
 }
 
 void Controller::end_program(bool aborted) {
@@ -92,7 +130,9 @@ void Controller::end_program(bool aborted) {
     model_.set_program_running(false);
     model_.decelerate_to_rest();
   }
-  retired_ = std::move(program_);  // destroyed later, off the cycle
+  // Kept for play(); the program it replaces (if any) goes back to the caller.
+  retire(replay_);
+  replay_ = std::move(program_);
   program_.reset();
   paused_ = false;
 }
@@ -166,9 +206,16 @@ bool Controller::play() {
     model_.set_program_state(ProgramState::running);
     return true;
   }
-  if (program_ || last_accepted_script_.empty()) return false;
-  const std::string script = last_accepted_script_;
-  return start_program(script, nullptr);
+  if (program_ || !replay_) return false;
+  if (const std::string_view why = refusal(); !why.empty()) {
+    push_message(ControllerMessage::Kind::error, why);
+    return false;
+  }
+  Program again = std::move(*replay_);
+  replay_.reset();
+  again.restart();
+  start(std::move(again));
+  return true;
 }
 
 }  // namespace urteleop::sim

@@ -2,6 +2,7 @@
 // sessions, publishing), joined by bounded lock-free queues and an eventfd.
 
 #include "server_internal.hpp"
+#include "sim/server_compiler.hpp"
 
 #include "urteleop/runtime/clock.hpp"
 #include "urteleop/runtime/cyclic_thread.hpp"
@@ -14,6 +15,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstdio>
 #include <deque>
 #include <mutex>
 #include <thread>
@@ -40,6 +43,26 @@ constexpr int kInboxPerCycle = 32;
 constexpr std::uint64_t kMaxCatchUpSteps = 25;
 // ROBOT_STATE on primary/secondary at 10 Hz.
 constexpr double kRobotStatePeriod_s = 0.1;
+// The received-script log (SimServer::received_scripts) keeps the newest scripts up to both
+// bounds; the oldest go first. Counting goes on (ServerStats::scripts_received).
+constexpr std::size_t kScriptLogEntries = 1000;
+constexpr std::size_t kScriptLogBytes = 4U * 1024U * 1024U;
+// Programs handed back from the cycle per drain, to be destroyed on a compiler thread.
+constexpr std::size_t kRetiredQueue = 64;
+// Script text waiting to be compiled: beyond this the sessions that send more stop reading
+// until the compiler catches up (their clients' TCP windows fill), so memory stays bounded.
+constexpr std::size_t kCompileBacklogBytes = 4U * 1024U * 1024U;
+// Compiled scripts waiting out a script_latency fault.
+constexpr std::size_t kMaxDelayedScripts = 1024;
+// An accept that fails for want of resources (EMFILE, ENFILE, ENOBUFS, ENOMEM) is retried after
+// this long instead of at once: retrying at once spins the I/O thread at a full core.
+constexpr auto kAcceptRetry = std::chrono::milliseconds(100);
+
+bool out_of_resources(const asio::error_code& error) {
+  const int e = error.value();
+  return error.category() == asio::system_category() &&
+         (e == EMFILE || e == ENFILE || e == ENOBUFS || e == ENOMEM);
+}
 
 struct AtomicPortStats {
   std::atomic<std::uint64_t> accepted{0};
@@ -68,8 +91,11 @@ struct SimServer::Impl final : detail::ServerCore {
   explicit Impl(ServerConfig c)
       : config_{std::move(c)},
         timing_{series_timing(config_.controller.series)},
-        controller_{config_.controller},
+        // The server keeps the script log (bounded, readable from any thread); the controller's
+        // own would copy every text on the cycle.
+        controller_{config_.controller, ControllerOptions{ScriptLimits{}, 0, 0}},
         faults_{config_.faults, timing_.cycle_s},
+        compiler_{ScriptLimits{}, [this](detail::CompiledScript&& done) { from_compiler(std::move(done)); }},
         cycle_thread_{runtime::CyclicThreadConfig{"sim-cycle", runtime::s_to_ns(timing_.cycle_s), 0, -1}} {
     robot_state_every_ = std::max<std::uint64_t>(
         1, static_cast<std::uint64_t>(std::llround(kRobotStatePeriod_s / timing_.cycle_s)));
@@ -89,11 +115,32 @@ struct SimServer::Impl final : detail::ServerCore {
 
   const Snapshot& latest() const override { return latest_; }
 
-  std::uint64_t record_script(ServerPort port, std::uint64_t connection, std::string_view text) override {
-    std::lock_guard lock{scripts_mutex_};
-    scripts_.push_back({port, connection, latest_.state.time_s, std::string(text), false, false});
+  bool submit_script(Session& session, std::string_view text) override {
+    const std::uint64_t sequence = next_sequence_++;
+    {
+      std::lock_guard lock{scripts_mutex_};
+      scripts_.push_back({session.port(), session.id(), latest_.state.time_s, std::string(text), false, false});
+      script_log_bytes_ += text.size();
+      while (scripts_.size() > kScriptLogEntries || script_log_bytes_ > kScriptLogBytes) {
+        script_log_bytes_ -= scripts_.front().text.size();
+        scripts_.pop_front();
+        ++first_logged_sequence_;
+      }
+    }
     scripts_received_.fetch_add(1, std::memory_order_relaxed);
-    return scripts_.size() - 1;
+    compile_backlog_bytes_ += text.size();
+    compiler_.compile({sequence, session.port(), session.id(), latest_.state.cycle, std::string(text)});
+    if (compile_backlog_bytes_ <= kCompileBacklogBytes) return true;
+    paused_sessions_.push_back(session.weak_from_this());
+    return false;
+  }
+
+  void log(const std::string& line) override {
+    if (config_.log) {
+      config_.log(line);
+    } else {
+      std::fprintf(stderr, "sim: %s\n", line.c_str());
+    }
   }
 
   std::unordered_map<std::string, std::uint64_t>& rtde_input_claims() override { return rtde_claims_; }
@@ -171,8 +218,10 @@ struct SimServer::Impl final : detail::ServerCore {
     if (!started_ || stopped_) return;
     stopped_ = true;
     cycle_thread_.stop();
+    compiler_.stop();
     asio::post(io_, [this] {
       close_acceptors();
+      for (auto& timer : accept_retry_) timer.cancel();
       for (auto& list : sessions_) {
         const auto copy = list;
         for (const auto& s : copy) s->close("server stopping");
@@ -201,8 +250,26 @@ struct SimServer::Impl final : detail::ServerCore {
     acceptors_[index].async_accept([this, which, index](const asio::error_code& error,
                                                         asio::ip::tcp::socket socket) {
       if (error) {
-        if (error != asio::error::operation_aborted && acceptors_[index].is_open()) accept_next(which);
+        if (error == asio::error::operation_aborted || !acceptors_[index].is_open()) return;
+        if (!out_of_resources(error)) {
+          accept_next(which);  // that one connection failed (reset before it was taken)
+          return;
+        }
+        accept_failures_.fetch_add(1, std::memory_order_relaxed);
+        if (!accept_failing_[index]) {
+          accept_failing_[index] = true;
+          log(std::string("cannot accept ") + to_string(which) + " connections: " + error.message() +
+              "; retrying every " + std::to_string(kAcceptRetry.count()) + " ms");
+        }
+        accept_retry_[index].expires_after(kAcceptRetry);
+        accept_retry_[index].async_wait([this, which](const asio::error_code& e) {
+          if (!e) accept_next(which);
+        });
         return;
+      }
+      if (accept_failing_[index]) {
+        accept_failing_[index] = false;
+        log(std::string("accepting ") + to_string(which) + " connections again");
       }
       const std::uint64_t id = ++next_connection_;
       std::shared_ptr<Session> session;
@@ -217,6 +284,47 @@ struct SimServer::Impl final : detail::ServerCore {
       session->start();
       accept_next(which);
     });
+  }
+
+  // ---- Compiler thread → I/O thread → cycle ---------------------------------------------------
+  // Called on a compiler thread: the rest happens on the I/O thread.
+  void from_compiler(detail::CompiledScript&& done) {
+    auto shared = std::make_shared<detail::CompiledScript>(std::move(done));
+    asio::post(io_, [this, shared] { on_compiled(std::move(*shared)); });
+  }
+
+  void on_compiled(detail::CompiledScript&& done) {
+    compile_backlog_bytes_ -= std::min(compile_backlog_bytes_, done.text_bytes);
+    if (compile_backlog_bytes_ <= kCompileBacklogBytes) resume_paused_sessions();
+    InboxItem item{};
+    item.kind = InboxItem::Kind::script;
+    item.port = done.port;
+    item.connection = done.connection;
+    item.sequence = done.sequence;
+    item.compiled = std::move(done.result);
+    const std::uint64_t latency = faults_.script_latency_cycles();
+    if (latency == 0 && delayed_scripts_.empty()) {
+      script_to_cycle(std::move(item));
+    } else if (delayed_scripts_.size() < kMaxDelayedScripts) {
+      delayed_scripts_.push_back({done.received_cycle + latency, std::move(item)});
+    } else {
+      inbox_full_.fetch_add(1, std::memory_order_relaxed);
+      compiler_.dispose(std::move(item.compiled.program));
+    }
+  }
+
+  void script_to_cycle(InboxItem&& item) {
+    if (inbox_.try_push(std::move(item))) return;
+    inbox_full_.fetch_add(1, std::memory_order_relaxed);
+    compiler_.dispose(std::move(item.compiled.program));
+  }
+
+  void resume_paused_sessions() {
+    auto paused = std::move(paused_sessions_);
+    paused_sessions_.clear();
+    for (const auto& weak : paused) {
+      if (const auto session = weak.lock()) session->resume_reading();
+    }
   }
 
   // ---- I/O thread: publishing what the cycle produced -----------------------------------------
@@ -252,13 +360,22 @@ struct SimServer::Impl final : detail::ServerCore {
     }
     QueuedMessage message{};
     while (messages_.try_pop(message)) broadcast_message(message);
+    std::optional<Program> retired{};
+    while (retired_.try_pop(retired)) compiler_.dispose(std::move(retired));
+    // A script waiting out script_latency goes to the cycle when its start cycle has come.
+    while (!delayed_scripts_.empty() && delayed_scripts_.front().start_cycle <= latest_.state.cycle) {
+      script_to_cycle(std::move(delayed_scripts_.front().item));
+      delayed_scripts_.pop_front();
+    }
     ScriptOutcome outcome{};
     if (outcomes_.empty_approx()) return;
     std::lock_guard lock{scripts_mutex_};
     while (outcomes_.try_pop(outcome)) {
-      if (outcome.sequence >= scripts_.size()) continue;
-      scripts_[outcome.sequence].handled = true;
-      scripts_[outcome.sequence].accepted = outcome.accepted;
+      if (outcome.sequence < first_logged_sequence_) continue;  // no longer in the log
+      const std::uint64_t index = outcome.sequence - first_logged_sequence_;
+      if (index >= scripts_.size()) continue;
+      scripts_[index].handled = true;
+      scripts_[index].accepted = outcome.accepted;
     }
   }
 
@@ -338,14 +455,11 @@ struct SimServer::Impl final : detail::ServerCore {
 
   void step_once() noexcept {
     const std::uint64_t cycle = cycle_count_;
-    take_requests(cycle);
-    while (!waiting_scripts_.empty() && waiting_scripts_.front().start_cycle <= cycle) {
-      start_script(waiting_scripts_.front().sequence, waiting_scripts_.front().text);
-      waiting_scripts_.pop_front();
-    }
+    take_requests();
     const CycleFaults faults = faults_.step(cycle);
     if (faults.protective_stop) controller_.model().trigger_protective_stop();
     controller_.step();
+    hand_back_retired();
     collect_messages();
 
     Snapshot& s = next_snapshot_;
@@ -364,17 +478,12 @@ struct SimServer::Impl final : detail::ServerCore {
     cycles_.store(cycle_count_, std::memory_order_release);
   }
 
-  void take_requests(std::uint64_t cycle) {
+  void take_requests() {
     InboxItem item{};
     for (int n = 0; n < kInboxPerCycle && inbox_.try_pop(item); ++n) {
       switch (item.kind) {
         case InboxItem::Kind::script:
-          if (faults_.script_latency_cycles() == 0) {
-            start_script(item.sequence, item.text);
-          } else {
-            waiting_scripts_.push_back(
-                {cycle + faults_.script_latency_cycles(), item.sequence, std::move(item.text)});
-          }
+          start_script(item.sequence, std::move(item.compiled));
           break;
         case InboxItem::Kind::dashboard: apply(item.action); break;
         case InboxItem::Kind::register_writes:
@@ -384,10 +493,20 @@ struct SimServer::Impl final : detail::ServerCore {
     }
   }
 
-  void start_script(std::uint64_t sequence, const std::string& text) {
-    const bool accepted = controller_.submit_script(text);
+  // Compiled on a compiler thread: the cycle only starts it (or refuses it).
+  void start_script(std::uint64_t sequence, CompileResult&& compiled) {
+    const bool accepted = controller_.submit_compiled(std::move(compiled));
     has_program_ = has_program_ || accepted;
     (void)outcomes_.try_push({sequence, accepted});
+    hand_back_retired();
+  }
+
+  // Programs the controller is done with are destroyed on a compiler thread, not here.
+  void hand_back_retired() {
+    std::optional<Program> program{};
+    while (controller_.take_retired(program)) {
+      if (!retired_.try_push(std::move(program))) return;  // full: it dies here (never in practice)
+    }
   }
 
   void apply(DashboardAction action) {
@@ -446,12 +565,6 @@ struct SimServer::Impl final : detail::ServerCore {
   Controller controller_;
   FaultInjector faults_;
   RtdeRegisters registers_{};
-  struct WaitingScript {
-    std::uint64_t start_cycle;
-    std::uint64_t sequence;
-    std::string text;
-  };
-  std::deque<WaitingScript> waiting_scripts_{};
   std::uint64_t cycle_count_{0};
   bool has_program_{false};
   bool in_protective_stop_{false};
@@ -463,6 +576,7 @@ struct SimServer::Impl final : detail::ServerCore {
   runtime::SpscQueue<QueuedMessage, kMessageQueue> messages_{};
   runtime::SpscQueue<InboxItem, kInboxQueue> inbox_{};
   runtime::SpscQueue<ScriptOutcome, kInboxQueue> outcomes_{};
+  runtime::SpscQueue<std::optional<Program>, kRetiredQueue> retired_{};
   runtime::LatestBox<ControllerState> latest_box_{};
   int wake_fd_{-1};
   std::atomic<std::uint64_t> cycles_{0};
@@ -474,11 +588,14 @@ struct SimServer::Impl final : detail::ServerCore {
   std::atomic<std::uint64_t> fault_delayed_{0};
   std::atomic<std::uint64_t> fault_disconnects_{0};
   std::atomic<std::uint64_t> scripts_received_{0};
+  std::atomic<std::uint64_t> accept_failures_{0};
   std::array<AtomicPortStats, kServerPortCount> ports_{};
   std::array<std::atomic<std::uint16_t>, kServerPortCount> bound_{};
   std::atomic<bool> running_{false};
   mutable std::mutex scripts_mutex_;
-  std::vector<ReceivedScript> scripts_{};
+  std::deque<ReceivedScript> scripts_{};      // the newest kScriptLogEntries / kScriptLogBytes
+  std::size_t script_log_bytes_{0};
+  std::uint64_t first_logged_sequence_{0};    // sequence number of scripts_.front()
 
   // I/O thread only (after start()).
   asio::io_context io_{1};
@@ -498,6 +615,21 @@ struct SimServer::Impl final : detail::ServerCore {
   std::uint64_t next_connection_{0};
   std::unordered_map<std::string, std::uint64_t> rtde_claims_{};
   std::uint64_t robot_state_every_{12};
+  std::array<asio::steady_timer, kServerPortCount> accept_retry_{
+      asio::steady_timer{io_}, asio::steady_timer{io_}, asio::steady_timer{io_},
+      asio::steady_timer{io_}, asio::steady_timer{io_}};
+  std::array<bool, kServerPortCount> accept_failing_{};
+  std::uint64_t next_sequence_{0};
+  std::size_t compile_backlog_bytes_{0};
+  std::vector<std::weak_ptr<Session>> paused_sessions_{};
+  struct DelayedScript {
+    std::uint64_t start_cycle;
+    InboxItem item;
+  };
+  std::deque<DelayedScript> delayed_scripts_{};
+
+  // Compiler threads (after the I/O members: destroyed, and so stopped, before them).
+  detail::ScriptCompiler compiler_;
 
   // Owner thread.
   runtime::CyclicThread cycle_thread_;
@@ -544,6 +676,7 @@ ServerStats SimServer::stats() const {
   s.fault_delayed_cycles = i.fault_delayed_.load(std::memory_order_relaxed);
   s.fault_disconnects = i.fault_disconnects_.load(std::memory_order_relaxed);
   s.scripts_received = i.scripts_received_.load(std::memory_order_relaxed);
+  s.accept_failures = i.accept_failures_.load(std::memory_order_relaxed);
   for (std::size_t p = 0; p < kServerPortCount; ++p) {
     s.ports[p].accepted = i.ports_[p].accepted.load(std::memory_order_relaxed);
     s.ports[p].open = i.ports_[p].open.load(std::memory_order_relaxed);
@@ -561,7 +694,7 @@ ControllerState SimServer::latest_state() const {
 
 std::vector<ReceivedScript> SimServer::received_scripts() const {
   std::lock_guard lock{impl_->scripts_mutex_};
-  return impl_->scripts_;
+  return {impl_->scripts_.begin(), impl_->scripts_.end()};
 }
 
 }  // namespace urteleop::sim

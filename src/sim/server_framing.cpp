@@ -1,5 +1,7 @@
 #include "urteleop/sim/server_framing.hpp"
 
+#include <algorithm>
+
 namespace urteleop::sim {
 
 namespace {
@@ -22,13 +24,20 @@ bool closes_block(std::string_view line) {
 }  // namespace
 
 void ScriptFramer::push(std::string_view bytes) {
-  if (failed_) return;
+  if (failed_ || finished_) return;
   if (scanned_line_start_ > 0 && scanned_line_start_ * 2 >= buffer_.size()) {
     buffer_.erase(0, scanned_line_start_);
     stream_consumed_ += scanned_line_start_;
+    checked_ -= scanned_line_start_;
     scanned_line_start_ = 0;
   }
   buffer_.append(bytes);
+}
+
+void ScriptFramer::finish() {
+  if (finished_) return;
+  if (!failed_ && buffer_.size() > scanned_line_start_) buffer_.push_back('\n');
+  finished_ = true;
 }
 
 ScriptFramer::Output ScriptFramer::fail(std::string_view what, std::size_t offset) {
@@ -42,17 +51,28 @@ ScriptFramer::Output ScriptFramer::next() {
   if (failed_) return {Event::error, {}, error_, error_offset_};
   for (;;) {
     const std::size_t start = scanned_line_start_;
-    const std::size_t newline = buffer_.find('\n', start);
+    // Bytes of a long unfinished line are looked at once, not again with every push.
+    const std::size_t from = std::max(start, checked_);
+    const std::size_t newline = buffer_.find('\n', from);
     const std::size_t line_end = newline == std::string::npos ? buffer_.size() : newline;
-    for (std::size_t i = start; i < line_end; ++i) {
+    for (std::size_t i = from; i < line_end; ++i) {
       if (!is_text_byte(static_cast<unsigned char>(buffer_[i]))) {
         return fail("a control character that cannot be part of a script", stream_consumed_ + i);
       }
     }
+    checked_ = line_end;
     if (block_.size() + (line_end - start) > max_script_bytes_) {
-      return fail("script longer than the server accepts", stream_consumed_ + start);
+      return fail("script longer than " + std::to_string(max_script_bytes_) +
+                      " bytes, the most the simulator accepts",
+                  stream_consumed_ + start);
     }
-    if (newline == std::string::npos) return {};
+    if (newline == std::string::npos) {
+      if (finished_ && in_block_) {
+        return fail("the input ended inside a def block (no 'end' line): not run",
+                    stream_consumed_ + start);
+      }
+      return {};
+    }
 
     std::string_view line{buffer_.data() + start, newline - start};
     if (line.ends_with('\r')) line.remove_suffix(1);

@@ -5,6 +5,7 @@
 // thread.
 
 #include "urteleop/sim/dashboard_server.hpp"
+#include "urteleop/sim/urscript.hpp"
 #include "urteleop/sim/rtde_server.hpp"
 #include "urteleop/sim/server.hpp"
 #include "urteleop/sim/server_framing.hpp"
@@ -63,7 +64,7 @@ struct InboxItem {
   ServerPort port{ServerPort::primary};
   std::uint64_t connection{0};
   std::uint64_t sequence{0};           // script: its number in the server's log
-  std::string text{};                  // script
+  CompileResult compiled{};            // script, compiled off the cycle (server_compiler.hpp)
   DashboardAction action{DashboardAction::none};
   std::vector<RtdeInputWrite> writes{};  // register_writes
 };
@@ -91,6 +92,12 @@ class Session : public std::enable_shared_from_this<Session> {
   void start();
   /// Closes the socket (idempotent); the core forgets the session.
   void close(const char* why);
+  /// Closes once everything queued has been sent (at once when nothing is).
+  void close_when_flushed();
+  /// Stops reading after the current chunk (back-pressure: the peer's TCP window fills), and
+  /// reads on again. Nothing else changes: state packets keep going out.
+  void pause_reading() { reading_paused_ = true; }
+  void resume_reading();
   bool closed() const { return closed_; }
   ServerPort port() const { return port_; }
   std::uint64_t id() const { return id_; }
@@ -103,6 +110,9 @@ class Session : public std::enable_shared_from_this<Session> {
 
   virtual void on_connect() {}
   virtual void on_bytes(ur::Bytes bytes) = 0;
+  /// The peer has closed its sending side (shutdown SHUT_WR, or a full close not yet seen as
+  /// such). By default the session closes after its replies are sent.
+  virtual void on_end_of_input() { close_when_flushed(); }
   virtual void on_state(PublishCache& /*cache*/) {}
   virtual void on_message(ur::Bytes /*encoded_robot_message*/) {}
   virtual void on_close() {}
@@ -124,6 +134,10 @@ class Session : public std::enable_shared_from_this<Session> {
   bool write_in_flight_{false};
   std::int64_t waiting_since_ns_{0};  // last progress while bytes wait
   bool closed_{false};
+  bool reading_paused_{false};
+  bool read_in_flight_{false};
+  bool end_of_input_{false};
+  bool close_when_flushed_{false};
 };
 
 /// What sessions need from the server, all on the I/O thread.
@@ -136,8 +150,11 @@ class ServerCore {
   virtual bool to_cycle(InboxItem&& item) = 0;
   /// The newest published snapshot (zero state before the first cycle).
   virtual const Snapshot& latest() const = 0;
-  /// Records a received script; returns its sequence number (index in the server's log).
-  virtual std::uint64_t record_script(ServerPort port, std::uint64_t connection, std::string_view text) = 0;
+  /// Records a received script and hands it to the compiler (then to the cycle). False when
+  /// the compiler's backlog is full: the session should pause reading; the core resumes it.
+  virtual bool submit_script(Session& session, std::string_view text) = 0;
+  /// A line for the server's log (ServerConfig::log): what was refused and why.
+  virtual void log(const std::string& line) = 0;
   virtual void forget(Session& session) = 0;
   virtual void count_sent(ServerPort port, std::size_t bytes) = 0;
   virtual void count_received(ServerPort port, std::size_t bytes) = 0;

@@ -52,17 +52,39 @@ void Session::close(const char* /*why*/) {
 }
 
 void Session::read_more() {
+  read_in_flight_ = true;
   socket_.async_read_some(
       asio::buffer(read_buffer_), [self = shared_from_this()](const asio::error_code& error, std::size_t n) {
+        self->read_in_flight_ = false;
         if (self->closed_) return;
+        if (error == asio::error::eof) {
+          // Half-closed: what the peer sent still counts, and it may still be reading.
+          self->end_of_input_ = true;
+          self->on_end_of_input();
+          return;
+        }
         if (error) {
-          self->close("read failed or peer closed");
+          self->close("read failed");
           return;
         }
         self->core_.count_received(self->port_, n);
         self->on_bytes(ur::Bytes{self->read_buffer_.data(), n});
-        if (!self->closed_) self->read_more();
+        if (!self->closed_ && !self->reading_paused_) self->read_more();
       });
+}
+
+void Session::resume_reading() {
+  if (!reading_paused_) return;
+  reading_paused_ = false;
+  if (!closed_ && !end_of_input_ && !read_in_flight_) read_more();
+}
+
+void Session::close_when_flushed() {
+  if (pending_.empty() && written_ == writing_.size()) {
+    close("peer closed");
+    return;
+  }
+  close_when_flushed_ = true;
 }
 
 bool Session::send(ur::Bytes bytes, bool droppable) {
@@ -88,6 +110,7 @@ void Session::write_more() {
     written_ = 0;
     if (pending_.empty()) {
       write_in_flight_ = false;
+      if (close_when_flushed_) close("peer closed, replies sent");
       return;
     }
     writing_.swap(pending_);
@@ -201,21 +224,15 @@ class ScriptSession final : public Session {
 
   void on_bytes(ur::Bytes bytes) override {
     framer_.push({reinterpret_cast<const char*>(bytes.data()), bytes.size()});
-    for (;;) {
-      const ScriptFramer::Output out = framer_.next();
-      if (out.event == ScriptFramer::Event::need_more) return;
-      if (out.event == ScriptFramer::Event::error) {
-        close("not a script");
-        return;
-      }
-      InboxItem item{};
-      item.sequence = core_.record_script(port(), id(), out.script);
-      item.kind = InboxItem::Kind::script;
-      item.port = port();
-      item.connection = id();
-      item.text.assign(out.script);
-      (void)core_.to_cycle(std::move(item));  // a full inbox is counted by the core
-    }
+    take_scripts();
+  }
+
+  /// A client that sends its script and half-closes still gets it run (a last line without
+  /// '\n' is a line) and keeps getting state until it goes away (the next send fails) or
+  /// stops reading (the stall timeout).
+  void on_end_of_input() override {
+    framer_.finish();
+    take_scripts();
   }
 
   void on_state(PublishCache& cache) override {
@@ -244,6 +261,24 @@ class ScriptSession final : public Session {
   }
 
  private:
+  void take_scripts() {
+    bool keep_reading = true;
+    while (!closed()) {
+      const ScriptFramer::Output out = framer_.next();
+      if (out.event == ScriptFramer::Event::need_more) break;
+      if (out.event == ScriptFramer::Event::error) {
+        core_.log(std::string(to_string(port())) + " connection " + std::to_string(id()) + ": " +
+                  std::string(out.error) + " at byte " + std::to_string(out.stream_offset) +
+                  (framer_.finished() ? "" : "; connection closed"));
+        // At the end of the input (an unfinished def) there is nothing to refuse: keep sending.
+        if (!framer_.finished()) close("not a script");
+        return;
+      }
+      keep_reading = core_.submit_script(*this, out.script) && keep_reading;
+    }
+    if (!keep_reading) pause_reading();
+  }
+
   ScriptFramer framer_{};
   bool sent_first_state_{false};
 };

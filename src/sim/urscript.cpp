@@ -23,6 +23,8 @@ void Program::abort() noexcept {
   machine_->wait = urscript::Wait::nothing;
 }
 
+void Program::restart() noexcept { machine_->reset(); }
+
 StepStatus Program::status() const noexcept { return machine_->status; }
 const ScriptError* Program::error() const noexcept { return machine_->has_error ? &machine_->error : nullptr; }
 std::string_view Program::name() const noexcept { return code_->program_name; }

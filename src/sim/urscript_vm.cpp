@@ -65,7 +65,24 @@ Machine::Machine(const Bytecode& code, const ScriptLimits& limits_in) : limits(l
       std::min<std::uint64_t>(need.value_or(limits.max_stack_values), limits.max_stack_values));
   stack = std::make_unique<Value[]>(stack_capacity);
   frames = std::make_unique<Frame[]>(std::max<std::uint32_t>(limits.max_call_depth, 1));
-  globals = std::make_unique<Value[]>(code.global_names.size());
+  global_count = code.global_names.size();
+  globals = std::make_unique<Value[]>(global_count);
+}
+
+void Machine::reset() noexcept {
+  std::fill(stack.get(), stack.get() + stack_capacity, Value{});
+  std::fill(globals.get(), globals.get() + global_count, Value{});
+  sp = 0;
+  frame_count = 0;
+  pc = 0;
+  wait = Wait::nothing;
+  wait_cycles = 0;
+  started = false;
+  status = StepStatus::blocked;
+  has_error = false;
+  error = ScriptError{};
+  steps = 0;
+  instructions = 0;
 }
 
 namespace {

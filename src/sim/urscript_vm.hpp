@@ -22,6 +22,8 @@ enum class Wait : std::uint8_t { nothing, motion, cycles };
 
 struct Machine {
   Machine(const Bytecode& code, const ScriptLimits& limits);
+  /// Back to the state the constructor left (buffers kept): the program runs again from its start.
+  void reset() noexcept;
 
   ScriptLimits limits;
   std::unique_ptr<Value[]> stack;
@@ -30,6 +32,7 @@ struct Machine {
   std::unique_ptr<Frame[]> frames;
   std::uint32_t frame_count{0};
   std::unique_ptr<Value[]> globals;
+  std::size_t global_count{0};
   std::uint32_t pc{0};
 
   Wait wait{Wait::nothing};

@@ -7,7 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -219,6 +221,54 @@ TEST(Controller, PauseHoldsTheProgramAndPlayResumesIt) {
   EXPECT_TRUE(controller.stop_program());
   EXPECT_FALSE(controller.program_loaded());
   EXPECT_EQ(controller.state().program_state, ProgramState::stopped);
+}
+
+TEST(Controller, ACompiledScriptStartsAndWhatItReplacesIsHandedBackNotFreed) {
+  ControllerOptions options;
+  options.script_log_capacity = 0;  // as the server runs it: nothing copied on the cycle
+  Controller controller({}, options);
+  CompileResult first = compile_script("def first():\n  sleep(10)\nend\n");
+  CompileResult second = compile_script("def second():\n  textmsg(\"two\")\n  sleep(0.02)\nend\n");
+  ASSERT_TRUE(first.ok() && second.ok());
+  std::optional<Program> retired;
+  ASSERT_TRUE(controller.submit_compiled(std::move(first)));
+  EXPECT_FALSE(controller.take_retired(retired));
+  controller.step();
+  ASSERT_TRUE(controller.submit_compiled(std::move(second)));
+  EXPECT_EQ(controller.program_name(), "second");
+  ASSERT_TRUE(controller.take_retired(retired));  // the aborted first program
+  ASSERT_TRUE(retired.has_value());
+  EXPECT_EQ(retired->name(), "first");
+  EXPECT_FALSE(controller.take_retired(retired));
+  EXPECT_TRUE(controller.script_log().empty());
+  // A refused compile result is handed back too, and the running program goes on.
+  EXPECT_FALSE(controller.submit_compiled(compile_script("speedk()\n")));
+  EXPECT_EQ(controller.program_name(), "second");
+  // play() runs the ended program again from its start, without compiling it again.
+  ASSERT_GT(run_to_end(controller, 1000), 0);
+  drain(controller);
+  ASSERT_TRUE(controller.play());
+  ASSERT_GT(run_to_end(controller, 1000), 0);
+  const auto messages = drain(controller);
+  const bool printed_again = std::any_of(messages.begin(), messages.end(), [](const ControllerMessage& m) {
+    return m.kind == ControllerMessage::Kind::text && m.text() == "two";
+  });
+  EXPECT_TRUE(printed_again);
+  EXPECT_EQ(controller.scripts_received(), 3U);
+}
+
+TEST(Controller, TheScriptLogIsBoundedInBytes) {
+  ControllerOptions options;
+  options.script_log_max_bytes = 64 * 1024;
+  Controller controller({}, options);
+  const std::string script = "textmsg(\"" + std::string(1000, 'x') + "\")\n";
+  for (int i = 0; i < 1000; ++i) controller.submit_script(script);
+  std::size_t bytes = 0;
+  for (const ScriptRecord& r : controller.script_log()) bytes += r.text.size();
+  EXPECT_LE(bytes, options.script_log_max_bytes);
+  EXPECT_GE(controller.script_log().size(), 60U);  // the newest are kept
+  EXPECT_EQ(controller.script_log().back().sequence, 999U);
+  EXPECT_EQ(controller.scripts_received(), 1000U);
 }
 
 }  // namespace

@@ -51,14 +51,34 @@ class Connection {
       fd_ = -1;
     }
   }
+  /// Takes over a connected socket.
+  static Connection adopt(int fd) {
+    Connection c;
+    c.fd_ = fd;
+    return c;
+  }
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
+  Connection& operator=(Connection&& other) noexcept {
+    if (this != &other) {
+      if (fd_ >= 0) ::close(fd_);
+      fd_ = other.fd_;
+      buffer_ = std::move(other.buffer_);
+      peer_closed_ = other.peer_closed_;
+      other.fd_ = -1;
+    }
+    return *this;
+  }
   Connection(Connection&& other) noexcept : fd_{other.fd_}, buffer_{std::move(other.buffer_)} { other.fd_ = -1; }
   ~Connection() {
     if (fd_ >= 0) ::close(fd_);
   }
 
   bool ok() const { return fd_ >= 0; }
+  /// Half-closes: no more bytes from this side (shutdown SHUT_WR); reading goes on.
+  bool shutdown_sending() { return ::shutdown(fd_, SHUT_WR) == 0; }
+  /// True when the peer has closed the connection (seen by a read).
+  bool peer_closed() const { return peer_closed_; }
 
   bool send(std::string_view bytes) {
     std::size_t sent = 0;

@@ -9,7 +9,9 @@
 //   const auto& s = controller.state();    // everything the realtime packet carries
 //   while (controller.pop_message(m)) ...  // robot messages for the primary interface
 //
-// step() allocates nothing; submit_script() compiles (and allocates) on the caller's thread.
+// step() allocates nothing; submit_script() compiles (and allocates) on the caller's thread. A
+// server that must not compile or free on its cycle compiles elsewhere, hands the result to
+// submit_compiled() and takes the programs it is done with back through take_retired().
 // Rules (new script aborts the running one, refusals, protective stops): docs/SIMULATOR.md.
 
 #include "urteleop/sim/controller_model.hpp"
@@ -58,6 +60,8 @@ struct ControllerOptions {
   ScriptLimits script_limits{};
   /// Scripts kept in the log (the oldest are dropped); the total count is kept regardless.
   std::size_t script_log_capacity{10000};
+  /// ... and at most this many bytes of script text in it (the oldest are dropped first).
+  std::size_t script_log_max_bytes{16U * 1024U * 1024U};
 };
 
 class Controller {
@@ -71,6 +75,14 @@ class Controller {
   /// message with line and column; the running program goes on). Otherwise it aborts the
   /// running program and starts on the next step().
   bool submit_script(std::string_view text);
+  /// The same for a script compiled by compile_script() on another thread: refused or started
+  /// exactly as submit_script would, but nothing is compiled here. `text` is only for the log
+  /// (empty: not logged); with script_log_capacity 0 nothing is allocated.
+  bool submit_compiled(CompileResult compiled, std::string_view text = {});
+  /// A program the controller no longer needs (replaced, or no longer the one `play` repeats),
+  /// for the caller to destroy on another thread; false when there is none. Programs nobody
+  /// takes are destroyed here, when more than a few wait, or by the next submit_script().
+  bool take_retired(std::optional<Program>& out);
 
   /// One controller cycle: the program runs until it blocks, then the model advances.
   void step();
@@ -94,7 +106,8 @@ class Controller {
   /// Holds the program where it is and decelerates the arm; play() resumes it (the motion that
   /// was interrupted is not resumed: the program goes on with its next statement).
   bool pause_program();
-  /// Resumes a paused program, or runs the last accepted script again. False when neither.
+  /// Resumes a paused program, or runs the last accepted script again (from its start, without
+  /// compiling it again). False when neither.
   bool play();
 
   // --- The script log.
@@ -107,18 +120,23 @@ class Controller {
                     int column = 0);
   void end_program(bool aborted);
   void report_events();
-  bool start_program(std::string_view text, ScriptRecord* record);
+  /// Why a script cannot start now (protective stop, not running); empty when it can.
+  std::string_view refusal() const;
+  void start(Program program);
+  void retire(std::optional<Program>& program);
+  void log_script(ScriptRecord record);
 
   ControllerModel model_;
   ControllerOptions options_;
   std::optional<Program> program_{};
-  std::optional<Program> retired_{};  // the last ended program, freed off the cycle
+  std::optional<Program> replay_{};  // the last accepted program once it ended: what play() runs
+  std::array<std::optional<Program>, 4> retired_{};  // waiting for take_retired()
   bool paused_{false};
-  std::string last_accepted_script_{};
 
   DroppingRing<ControllerMessage, 128> messages_{};
 
   std::deque<ScriptRecord> script_log_{};
+  std::size_t script_log_bytes_{0};
   std::uint64_t scripts_received_{0};
 };
 

@@ -62,6 +62,7 @@ struct ServerStats {
   std::uint64_t fault_delayed_cycles{0};
   std::uint64_t fault_disconnects{0};     // connections closed by a disconnect fault
   std::uint64_t scripts_received{0};
+  std::uint64_t accept_failures{0};       // accepts that failed for want of descriptors or memory
   std::array<PortStats, kServerPortCount> ports{};
 };
 
@@ -91,7 +92,8 @@ class SimServer {
   ServerStats stats() const;
   /// The controller state published by the newest cycle (thread-safe copy).
   ControllerState latest_state() const;
-  /// Every script received so far, in arrival order (thread-safe copy).
+  /// The scripts received, in arrival order (thread-safe copy): the newest 1000, and no more
+  /// than 4 MiB of text (older ones are dropped from the log; stats() keeps counting).
   std::vector<ReceivedScript> received_scripts() const;
 
  private:

@@ -10,8 +10,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace urteleop::sim {
 
@@ -50,6 +52,10 @@ struct ServerConfig {
   double client_stall_timeout_s{10.0};
   /// `unlock protective stop` is refused for this long after the stop began.
   double unlock_delay_s{5.0};
+  /// Where the server reports what it refuses or cannot do (an oversized script, accepts
+  /// failing for want of file descriptors), one line each, called on the I/O thread. Empty:
+  /// the line goes to stderr as "sim: <line>".
+  std::function<void(std::string_view line)> log{};
 };
 
 /// A bad configuration file or value: the message names the file, line and key.

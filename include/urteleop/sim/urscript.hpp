@@ -53,6 +53,9 @@ class Program {
 
   /// Stops the program without telling the host (the caller is replacing or halting it).
   void abort() noexcept;
+  /// Puts the program back to where it was when compiled (no globals, nothing run), so a
+  /// finished or aborted program can run again without compiling it again. Allocates nothing.
+  void restart() noexcept;
 
   StepStatus status() const noexcept;
   /// The runtime error that stopped the program, if any.
