@@ -49,9 +49,11 @@ constexpr std::size_t kScriptLogEntries = 1000;
 constexpr std::size_t kScriptLogBytes = 4U * 1024U * 1024U;
 // Programs handed back from the cycle per drain, to be destroyed on a compiler thread.
 constexpr std::size_t kRetiredQueue = 64;
-// Script text waiting to be compiled: beyond this the sessions that send more stop reading
-// until the compiler catches up (their clients' TCP windows fill), so memory stays bounded.
+// Script text waiting to be compiled: beyond either bound the sessions that send more stop
+// reading until the compiler catches up (their clients' TCP windows fill), so memory stays
+// bounded and the compiler's queue short (it is searched for a job of an idle connection).
 constexpr std::size_t kCompileBacklogBytes = 4U * 1024U * 1024U;
+constexpr std::size_t kCompileBacklogScripts = 1024;
 // Compiled scripts waiting out a script_latency fault.
 constexpr std::size_t kMaxDelayedScripts = 1024;
 // An accept that fails for want of resources (EMFILE, ENFILE, ENOBUFS, ENOMEM) is retried after
@@ -129,8 +131,9 @@ struct SimServer::Impl final : detail::ServerCore {
     }
     scripts_received_.fetch_add(1, std::memory_order_relaxed);
     compile_backlog_bytes_ += text.size();
+    ++compile_backlog_scripts_;
     compiler_.compile({sequence, session.port(), session.id(), latest_.state.cycle, std::string(text)});
-    if (compile_backlog_bytes_ <= kCompileBacklogBytes) return true;
+    if (!compile_backlog_full()) return true;
     paused_sessions_.push_back(session.weak_from_this());
     return false;
   }
@@ -295,7 +298,8 @@ struct SimServer::Impl final : detail::ServerCore {
 
   void on_compiled(detail::CompiledScript&& done) {
     compile_backlog_bytes_ -= std::min(compile_backlog_bytes_, done.text_bytes);
-    if (compile_backlog_bytes_ <= kCompileBacklogBytes) resume_paused_sessions();
+    compile_backlog_scripts_ -= std::min<std::size_t>(compile_backlog_scripts_, 1);
+    if (!compile_backlog_full()) resume_paused_sessions();
     InboxItem item{};
     item.kind = InboxItem::Kind::script;
     item.port = done.port;
@@ -317,6 +321,10 @@ struct SimServer::Impl final : detail::ServerCore {
     if (inbox_.try_push(std::move(item))) return;
     inbox_full_.fetch_add(1, std::memory_order_relaxed);
     compiler_.dispose(std::move(item.compiled.program));
+  }
+
+  bool compile_backlog_full() const {
+    return compile_backlog_bytes_ > kCompileBacklogBytes || compile_backlog_scripts_ > kCompileBacklogScripts;
   }
 
   void resume_paused_sessions() {
@@ -621,6 +629,7 @@ struct SimServer::Impl final : detail::ServerCore {
   std::array<bool, kServerPortCount> accept_failing_{};
   std::uint64_t next_sequence_{0};
   std::size_t compile_backlog_bytes_{0};
+  std::size_t compile_backlog_scripts_{0};
   std::vector<std::weak_ptr<Session>> paused_sessions_{};
   struct DelayedScript {
     std::uint64_t start_cycle;

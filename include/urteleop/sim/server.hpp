@@ -4,9 +4,11 @@
 // onto the steady clock), and one I/O thread serves the dashboard (29999), primary (30001),
 // secondary (30002), realtime (30003) and RTDE (30004) ports with standalone Asio.
 //
-// The two threads meet only in lock-free bounded queues: the I/O thread hands received
-// scripts, dashboard actions and RTDE register writes to the cycle; the cycle hands each
-// cycle's state and the robot messages to the I/O thread and wakes it through an eventfd. The
+// Received scripts are compiled on two low-priority compiler threads, never on the cycle or the
+// I/O thread, so one client's large script delays nobody else. The cycle and the I/O thread meet
+// only in lock-free bounded queues: the I/O thread hands compiled scripts, dashboard actions and
+// RTDE register writes to the cycle; the cycle hands each cycle's state, the robot messages and
+// the programs it is done with to the I/O thread and wakes it through an eventfd. The
 // cycle never touches a socket, never waits for the I/O thread and never sees a client, so a
 // slow or stuck client cannot delay it. Each client has its own bounded send buffer: a state
 // packet that does not fit is dropped for that client alone (counted), a reply that does not fit
