@@ -97,7 +97,12 @@ sim::ServerConfig build_config(const SimOptions& o) {
       config.ports[static_cast<sim::ServerPort>(i)] = static_cast<std::uint16_t>(o.ports[i]);
     }
   }
-  if (given(o, "--initial-q")) config.controller.initial_q_rad = parse_numbers<6>("--initial-q", o.initial_q);
+  if (given(o, "--initial-q")) {
+    config.controller.initial_q_rad = parse_numbers<6>("--initial-q", o.initial_q);
+    if (const std::string problem = sim::validate(config); problem.starts_with("initial_q: ")) {
+      throw UsageError("--initial-q: " + problem.substr(11));
+    }
+  }
   if (given(o, "--unlock-delay")) {
     config.unlock_delay_s = seconds_in_range("--unlock-delay", o.unlock_delay_s, sim::kMaxUnlockDelay_s);
   }

@@ -84,6 +84,21 @@ class Reader : public config::YamlReader {
   }
 };
 
+/// Empty when every joint angle is finite and within the model's limits, else which is not.
+std::string check_initial_q(const ControllerConfig& controller) {
+  const kinematics::RobotModel& m = kinematics::model(controller.model);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double q = controller.initial_q_rad[i];
+    if (!(q >= m.q_min_rad[i] && q <= m.q_max_rad[i])) {
+      std::ostringstream out;
+      out << "joint " << i + 1 << " is " << q << " rad, outside the " << m.name << "'s limits ["
+          << m.q_min_rad[i] << ", " << m.q_max_rad[i] << "]";
+      return out.str();
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 ServerConfig parse_server_config(const std::string& yaml_text, const std::string& source_name,
@@ -92,6 +107,7 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
   if (root.IsNull()) return base;  // an empty file changes nothing
   const Reader in{source_name};
   ServerConfig& c = base;
+  YAML::Node initial_q_node{};  // checked against the model's limits once the model is known
   FaultPlan& f = c.faults;
 
   const std::map<std::string, Reader::Handler> port_keys = [&] {
@@ -165,6 +181,7 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
       {"initial_q", [&](const YAML::Node& n, const std::string& k) {
          if (!n.IsSequence() || n.size() != 6) in.fail(n, k, "expected a list of 6 joint angles (rad)");
          for (std::size_t i = 0; i < 6; ++i) c.controller.initial_q_rad[i] = in.number(n[i], k);
+         initial_q_node = n;
        }},
       {"initial_robot_mode", [&](auto& n, auto& k) {
          const std::string s = in.text(n, k);
@@ -197,6 +214,11 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
       {"faults", [&](auto& n, auto& k) { in.mapping(n, k, fault_keys); }},
   };
   in.mapping(root, "", top_keys);
+  if (initial_q_node.IsDefined()) {
+    if (const std::string problem = check_initial_q(c.controller); !problem.empty()) {
+      in.fail(initial_q_node, "initial_q", problem);
+    }
+  }
   return base;
 }
 
@@ -220,8 +242,8 @@ std::string validate(const ServerConfig& config) {
   if (const std::string problem = check_host(config.host, config.allow_non_loopback); !problem.empty()) {
     return "host: " + problem;
   }
-  for (const double q : config.controller.initial_q_rad) {
-    if (!std::isfinite(q)) return "initial_q: must be finite";
+  if (const std::string problem = check_initial_q(config.controller); !problem.empty()) {
+    return "initial_q: " + problem;
   }
   if (config.client_buffer_bytes < 4096) return "client_buffer_bytes: must be at least 4096";
   if (!(config.client_stall_timeout_s > 0 && config.client_stall_timeout_s <= kMaxClientStallTimeout_s)) {

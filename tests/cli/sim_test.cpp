@@ -115,6 +115,9 @@ TEST(CliSim, FaultAndLatencyFlagsOutsideTheirRangesAreUsageErrorsNamingTheFlag) 
     EXPECT_EQ(r.status, 2) << c.args << ": " << r.err;
     EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
   }
+  const auto q = run_cli("sim --initial-q 0,0,0,0,0,100 " + kEphemeral + " --duration 0.1");
+  EXPECT_EQ(q.status, 2) << q.err;
+  EXPECT_NE(q.err.find("--initial-q: joint 6 is 100 rad, outside the ur10's limits"), std::string::npos) << q.err;
   // The ends of the ranges are fine.
   const auto r = run_cli("sim --script-latency 60 --delay 10 --delay-every 5 " + kEphemeral + " --duration 0.1");
   EXPECT_EQ(r.status, 0) << r.err;
@@ -134,6 +137,7 @@ TEST(CliSim, FaultAndLatencyKeysOutsideTheirRangesNameFileLineAndKey) {
       {"client_stall_timeout: 1e308\n", ":1: client_stall_timeout: must be in [0, 3600] s"},
       {"servo_lag: 1e308\n", ":1: servo_lag: must be in [0, 1] s"},
       {"encoder_noise: 5\n", ":1: encoder_noise: must be in [0, 0.1] rad"},
+      {"model: ur5\ninitial_q: [0, -1.57, 7, 0, 0, 0]\n", ":2: initial_q: joint 3 is 7 rad, outside the ur5's limits"},
   };
   for (const Case& c : cases) {
     const std::string path = write_file("range.yaml", c.yaml);
