@@ -10,8 +10,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace urteleop::sim {
 
@@ -29,6 +31,12 @@ struct ServerPorts {
   static ServerPorts ephemeral() { return {0, 0, 0, 0, 0}; }
 };
 
+/// Ranges of the server's own values (docs/SIMULATOR_SERVER.md, "Configuration file").
+inline constexpr double kMaxUnlockDelay_s = 3600.0;
+inline constexpr double kMaxClientStallTimeout_s = 3600.0;
+inline constexpr double kMaxServoLag_s = 1.0;
+inline constexpr double kMaxEncoderNoise_rad = 0.1;
+
 struct ServerConfig {
   /// Numeric IPv4/IPv6 address or "localhost".
   std::string host{"127.0.0.1"};
@@ -44,6 +52,10 @@ struct ServerConfig {
   double client_stall_timeout_s{10.0};
   /// `unlock protective stop` is refused for this long after the stop began.
   double unlock_delay_s{5.0};
+  /// Where the server reports what it refuses or cannot do (an oversized script, accepts
+  /// failing for want of file descriptors), one line each, called on the I/O thread. Empty:
+  /// the line goes to stderr as "sim: <line>".
+  std::function<void(std::string_view line)> log{};
 };
 
 /// A bad configuration file or value: the message names the file, line and key.
@@ -59,5 +71,9 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
 
 /// Empty when usable; otherwise a message naming the bad field.
 std::string validate(const ServerConfig& config);
+
+/// Empty when `host` is a numeric address or "localhost" that may be bound: a loopback address,
+/// or any address when `allow_non_loopback`; otherwise what is wrong with it.
+std::string check_host(const std::string& host, bool allow_non_loopback);
 
 }  // namespace urteleop::sim
