@@ -3,6 +3,7 @@
 // adds its CLI11 subcommand and returns the function to run when that subcommand was chosen,
 // and registers it with a static CommandRegistration.
 
+#include "urteleop/error.hpp"
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -22,8 +23,8 @@ using Runner = std::function<int()>;
 using Setup = Runner (*)(CLI::App& top);
 
 /// A bad command-line value found after parsing (exit status 2, message names the argument).
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+struct UsageError : Error {
+  using Error::Error;
 };
 
 /// SIGINT and SIGTERM set the returned flag; every long-running subcommand polls it to stop

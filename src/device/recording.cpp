@@ -83,7 +83,7 @@ DeviceSample parse_row(std::string_view row, const std::string& name, int line) 
 
 RecordingError::RecordingError(std::string file_name, int line_number, int column_number,
                                const std::string& what)
-    : std::runtime_error(describe(file_name, line_number, column_number, what)),
+    : Error(describe(file_name, line_number, column_number, what)),
       file(std::move(file_name)),
       line(line_number),
       column(column_number) {}

@@ -182,7 +182,7 @@ struct SimServer::Impl final : detail::ServerCore {
     const asio::ip::address address = parse_host(config_.host);
     if (!address.is_loopback() && !config_.allow_non_loopback) {
       throw ServerError("host '" + config_.host +
-                        "' is not a loopback address; give --host explicitly to bind it");
+                        "' is not a loopback address; binding one must be asked for (ServerConfig::allow_non_loopback)");
     }
     for (std::uint8_t i = 0; i < kServerPortCount; ++i) {
       const auto which = static_cast<ServerPort>(i);

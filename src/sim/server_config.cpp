@@ -233,7 +233,7 @@ std::string check_host(const std::string& host, bool allow_non_loopback) {
   const asio::ip::address address = asio::ip::make_address(host, error);
   if (error) return "'" + host + "' is not a numeric IPv4 or IPv6 address (names other than localhost are not resolved)";
   if (!address.is_loopback() && !allow_non_loopback) {
-    return "'" + host + "' is not a loopback address; only --host on the command line can bind it";
+    return "'" + host + "' is not a loopback address; a configuration file may not bind one (only the command line may)";
   }
   return {};
 }

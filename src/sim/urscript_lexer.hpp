@@ -3,6 +3,7 @@
 // emits newlines as statement separators and drops them inside (), [] where a list or an
 // argument list may span lines.
 
+#include "urteleop/error.hpp"
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -18,9 +19,9 @@ struct SourcePos {
 
 /// A syntax or compile error, thrown inside the compiler and turned into a ScriptError at the
 /// API boundary.
-class CompileError : public std::runtime_error {
+class CompileError : public Error {
  public:
-  CompileError(SourcePos pos, const std::string& message) : std::runtime_error(message), pos_(pos) {}
+  CompileError(SourcePos pos, const std::string& message) : Error(message), pos_(pos) {}
   SourcePos pos() const { return pos_; }
 
  private:

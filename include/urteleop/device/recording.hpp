@@ -11,6 +11,7 @@
 //   valid                   1 when the pose is trustworthy, else 0
 // Numbers are written in the shortest form that reads back exactly.
 
+#include "urteleop/error.hpp"
 #include "urteleop/device/scripted.hpp"
 
 #include <iosfwd>
@@ -29,7 +30,7 @@ inline constexpr double kMinTimeStep_s = 1e-6;
 inline constexpr double kMaxTimeStep_s = 1e6;
 
 /// A malformed recording: file, line (1-based) and column (1-based field number) of the fault.
-struct RecordingError : std::runtime_error {
+struct RecordingError : Error {
   RecordingError(std::string file, int line, int column, const std::string& what);
   std::string file;
   int line;

@@ -9,6 +9,8 @@
 #include "urteleop/device/input_device.hpp"
 
 #include <memory>
+#include "urteleop/error.hpp"
+
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -18,8 +20,8 @@
 namespace urteleop::device {
 
 /// A malformed device spec or parameter; the message names the spec and the bad part.
-struct SpecError : std::invalid_argument {
-  using std::invalid_argument::invalid_argument;
+struct SpecError : Error {
+  using Error::Error;
 };
 
 enum class DeviceType { kTouch, kSpaceMouse, kScripted, kReplay };

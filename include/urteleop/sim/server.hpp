@@ -15,6 +15,7 @@
 // or a socket that takes nothing for `client_stall_timeout_s` closes that client.
 // Ports, framing, commands and faults: docs/SIMULATOR_SERVER.md.
 
+#include "urteleop/error.hpp"
 #include "urteleop/sim/controller_model.hpp"
 #include "urteleop/sim/faults.hpp"
 #include "urteleop/sim/server_config.hpp"
@@ -29,8 +30,8 @@
 namespace urteleop::sim {
 
 /// Binding or starting the server failed (the message names the port and address).
-struct ServerError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+struct ServerError : Error {
+  using Error::Error;
 };
 
 /// A script as the server received it.

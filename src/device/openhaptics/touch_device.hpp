@@ -4,6 +4,7 @@
 // tests/device/hd_standin/: the same source in both builds. This header does not include the
 // SDK's headers.
 
+#include "urteleop/error.hpp"
 #include "urteleop/device/input_device.hpp"
 
 #include <memory>
@@ -21,9 +22,9 @@ struct TouchOptions {
 };
 
 /// A setup failure; the message carries the SDK's own error text (hdGetErrorString).
-struct TouchError : std::runtime_error {
+struct TouchError : Error {
   TouchError(const std::string& what, unsigned int code)
-      : std::runtime_error(what), error_code(code) {}
+      : Error(what), error_code(code) {}
   unsigned int error_code;  // HDerror, 0 when the failure is not an SDK error
 };
 
