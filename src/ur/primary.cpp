@@ -1,6 +1,5 @@
 #include "urteleop/ur/primary.hpp"
 
-#include <algorithm>
 #include <cstring>
 
 namespace urteleop::ur {
@@ -125,19 +124,13 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
   FieldReader v{sub};
   const std::size_t sublen = sub.remaining() + kSubHeader;
   switch (static_cast<RobotStateSubtype>(subtype)) {
-    case RobotStateSubtype::robot_mode_data: {
-      // The longest layout that fits tells the controller generation.
-      const auto* version = std::find_if(
-          kVersionsLongestFirst.begin(), kVersionsLongestFirst.end(),
-          [&](PrimaryVersion candidate) { return robot_mode_data_length(candidate) <= sublen; });
-      if (version == kVersionsLongestFirst.end()) {
-        sub.fail("robot mode data shorter than any layout");
-        return;
+    case RobotStateSubtype::robot_mode_data:
+      // out.version was read from this sub-package's length before the walk.
+      if (sublen < robot_mode_data_length(PrimaryVersion::v1_x)) {
+        return sub.fail("robot mode data shorter than any layout");
       }
-      out.version = *version;
-      robot_mode_fields(out.robot_mode_data.emplace(), *version, v);
+      robot_mode_fields(out.robot_mode_data.emplace(), out.version, v);
       return;
-    }
     case RobotStateSubtype::joint_data:
       if (sublen < kJointDataLength) return sub.fail("joint data shorter than 251 bytes");
       joint_fields(out.joint_data.emplace(), v);
@@ -146,16 +139,16 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
       if (sublen < kToolDataLength) return sub.fail("tool data shorter than 37 bytes");
       tool_fields(out.tool_data.emplace(), v);
       return;
-    case RobotStateSubtype::cartesian_info: {
-      const PrimaryVersion layout = sublen >= cartesian_info_length(PrimaryVersion::v3_5_plus)
-                                        ? PrimaryVersion::v3_5_plus
-                                        : PrimaryVersion::v1_x;
-      if (sublen < cartesian_info_length(layout)) {
-        return sub.fail("cartesian info shorter than 53 bytes");
+    case RobotStateSubtype::cartesian_info:
+      // The packet's generation, not this length, picks the layout: the encoder writes it by
+      // the same rule, so a 1.x packet's longer cartesian info keeps its extra bytes opaque.
+      if (sublen < cartesian_info_length(out.version)) {
+        return sub.fail(out.version == PrimaryVersion::v1_x
+                            ? "cartesian info shorter than 53 bytes"
+                            : "cartesian info shorter than 101 bytes (3.0+ layout)");
       }
-      cartesian_fields(out.cartesian_info.emplace(), layout, v);
+      cartesian_fields(out.cartesian_info.emplace(), out.version, v);
       return;
-    }
     case RobotStateSubtype::kinematics_info:
       if (sublen < kKinematicsInfoLength) return sub.fail("kinematics info shorter than 225 bytes");
       kinematics_fields(out.kinematics_info.emplace(), v);
@@ -169,6 +162,32 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
     default:
       return;
   }
+}
+
+// The controller generation of a ROBOT_STATE body, read before decoding because two layouts
+// depend on it and robot mode data need not come first: the longest robot mode data layout not
+// longer than its sublen; without robot mode data, a cartesian info of 53-100 bytes means 1.x;
+// otherwise 3.5+. Stops at the first malformed header (the decoding walk reports it).
+PrimaryVersion generation_of(ByteReader r) {
+  std::optional<std::uint32_t> cartesian_length;
+  while (r.remaining() >= kSubHeader) {
+    const auto sublen = r.read<std::uint32_t>();
+    const auto subtype = static_cast<RobotStateSubtype>(r.read<std::uint8_t>());
+    if (sublen < kSubHeader || sublen - kSubHeader > r.remaining()) break;
+    if (subtype == RobotStateSubtype::robot_mode_data) {
+      for (PrimaryVersion candidate : kVersionsLongestFirst) {
+        if (robot_mode_data_length(candidate) <= sublen) return candidate;
+      }
+      break;  // too short for any layout: an error when decoded
+    }
+    if (subtype == RobotStateSubtype::cartesian_info && !cartesian_length) cartesian_length = sublen;
+    r.skip(sublen - kSubHeader);
+  }
+  if (cartesian_length && *cartesian_length >= cartesian_info_length(PrimaryVersion::v1_x) &&
+      *cartesian_length < cartesian_info_length(PrimaryVersion::v3_5_plus)) {
+    return PrimaryVersion::v1_x;
+  }
+  return PrimaryVersion::v3_5_plus;
 }
 
 bool has_sub_package(const RobotStatePacket& state, RobotStateSubtype subtype) {
@@ -281,6 +300,7 @@ Status decode_robot_state(Bytes packet, RobotStatePacket& out) {
   out = RobotStatePacket{};
   ByteReader r{packet};
   r.skip(kPacketHeader);
+  out.version = generation_of(r);
   std::uint32_t seen_known = 0;
   while (r.ok() && !r.at_end()) {
     const std::size_t start = r.offset();

@@ -6,11 +6,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace urteleop::ur {
@@ -269,6 +273,175 @@ TEST(RobotStateCodec, OpaqueSubPackagesReplayInOrder) {
   RobotStatePacket broken;
   ASSERT_TRUE(broken.add_opaque(static_cast<std::uint8_t>(RobotStateSubtype::cartesian_info), {}));
   EXPECT_FALSE(encode_robot_state(broken, PrimaryVersion::v3_5_plus, out).ok());
+}
+
+// ---- one generation per packet: decode then encode gives the bytes back ----------------
+
+// Appends one sub-package `sublen | subtype | payload` to a packet under construction.
+void append_sub_package(std::vector<std::uint8_t>& packet, std::uint8_t subtype,
+                        const std::vector<std::uint8_t>& payload) {
+  std::array<std::uint8_t, 5> header{};
+  ByteWriter w{header};
+  w.write(static_cast<std::uint32_t>(payload.size() + 5));
+  w.write(subtype);
+  packet.insert(packet.end(), header.begin(), header.end());
+  packet.insert(packet.end(), payload.begin(), payload.end());
+}
+
+// A ROBOT_STATE of the given sub-packages, header and length included.
+std::vector<std::uint8_t> robot_state_of(
+    const std::vector<std::pair<std::uint8_t, std::vector<std::uint8_t>>>& subs) {
+  std::vector<std::uint8_t> packet(5);
+  for (const auto& [subtype, payload] : subs) append_sub_package(packet, subtype, payload);
+  ByteWriter w{packet};
+  w.write(static_cast<std::uint32_t>(packet.size()));
+  w.write(static_cast<std::uint8_t>(PrimaryPacketType::robot_state));
+  return packet;
+}
+
+// Payload bytes 0, 1, 2, ... (all-zero robot mode booleans come first only where asked).
+std::vector<std::uint8_t> counting_payload(std::size_t n, std::uint8_t first = 0) {
+  std::vector<std::uint8_t> payload(n);
+  for (std::size_t i = 0; i < n; ++i) payload[i] = static_cast<std::uint8_t>(first + i);
+  return payload;
+}
+
+// A robot mode data payload of `length - 5` bytes whose booleans are valid (0/1).
+std::vector<std::uint8_t> robot_mode_payload(std::size_t sublen) {
+  std::vector<std::uint8_t> payload(sublen - 5, 0);
+  payload[7] = 0x12;   // timestamp
+  payload[10] = 1;     // power on
+  payload[15] = 7;     // robot mode: running
+  return payload;
+}
+
+std::vector<std::uint8_t> re_encoded(const RobotStatePacket& state) {
+  std::vector<std::uint8_t> out(70000);
+  const auto n = encode_robot_state(state, state.version, out);
+  EXPECT_TRUE(n.ok()) << (n.ok() ? "" : n.error().what);
+  out.resize(n.ok() ? *n : 0);
+  return out;
+}
+
+std::string decode_error(const std::vector<std::uint8_t>& bytes) {
+  RobotStatePacket s;
+  const Status st = decode_robot_state(bytes, s);
+  return st.ok() ? "decoded" : std::string(st.error().what) + " at " + std::to_string(st.error().offset);
+}
+
+// The fuzzer's finding (issue 19): a 1.x robot mode data beside a cartesian info of 101 bytes
+// or more. Cartesian info used to be read with the 3.x layout (pose + TCP offset) and written
+// with the packet's 1.x layout (pose only), so the offset bytes were lost and every further
+// round shortened the sub-package again.
+TEST(RobotStateFuzzFindings, Every1xNotFixedPointInputReEncodesByteForByte) {
+  const std::filesystem::path dir =
+      std::filesystem::path(URTELEOP_TEST_DATA_DIR) / "fuzz" / "primary-1x-not-fixed-point";
+  std::vector<std::filesystem::path> inputs;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) inputs.push_back(entry.path());
+  std::sort(inputs.begin(), inputs.end());
+  ASSERT_EQ(inputs.size(), 19U) << dir;
+  for (const auto& path : inputs) {
+    std::ifstream in(path, std::ios::binary);
+    const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in),
+                                          std::istreambuf_iterator<char>()};
+    ASSERT_EQ(bytes.size(), 510U) << path;
+    auto state = std::make_unique<RobotStatePacket>();
+    const Status st = decode_robot_state(bytes, *state);
+    ASSERT_TRUE(st.ok()) << path << ": " << st.error().what << " at " << st.error().offset;
+    EXPECT_EQ(state->version, PrimaryVersion::v1_x) << path;
+    const std::vector<std::uint8_t> first = re_encoded(*state);
+    EXPECT_EQ(first, bytes) << path;
+    auto again = std::make_unique<RobotStatePacket>();
+    ASSERT_TRUE(decode_robot_state(first, *again).ok()) << path;
+    EXPECT_EQ(re_encoded(*again), first) << path;
+  }
+}
+
+TEST(RobotStateCodec, OneXCartesianInfoLongerThan53BytesKeepsTheRestOpaque) {
+  // Pose only on 1.x: 48 bytes of pose, then 48 more that must not be taken for a TCP offset.
+  std::vector<std::uint8_t> cartesian(96, 0);
+  ByteWriter w{cartesian};
+  for (double x : {0.1, 0.2, 0.3, 1.0, 2.0, 3.0}) w.write(x);
+  for (double x : {9.0, 9.0, 9.0, 9.0, 9.0, 9.0}) w.write(x);
+  const auto bytes = robot_state_of({{0, robot_mode_payload(29)}, {4, cartesian}});
+  RobotStatePacket state;
+  const Status st = decode_robot_state(bytes, state);
+  ASSERT_TRUE(st.ok()) << st.error().what;
+  EXPECT_EQ(state.version, PrimaryVersion::v1_x);
+  ASSERT_TRUE(state.cartesian_info);
+  EXPECT_EQ(state.cartesian_info->tcp_pose, (std::array<double, 6>{0.1, 0.2, 0.3, 1.0, 2.0, 3.0}));
+  EXPECT_EQ(state.cartesian_info->tcp_offset, (std::array<double, 6>{}));
+  EXPECT_EQ(state.opaque_bytes(1).size(), 48U);
+  EXPECT_EQ(re_encoded(state), bytes);
+}
+
+TEST(RobotStateCodec, CartesianInfoShorterThanThe3xLayoutIsAnErrorIn3xPackets) {
+  for (std::size_t robot_mode_length : {38U, 46U, 47U, 60U}) {
+    const auto bytes =
+        robot_state_of({{0, robot_mode_payload(robot_mode_length)}, {4, counting_payload(48)}});
+    EXPECT_EQ(decode_error(bytes), "cartesian info shorter than 101 bytes (3.0+ layout) at " +
+                                       std::to_string(5 + robot_mode_length + 5))
+        << robot_mode_length;
+  }
+}
+
+TEST(RobotStateCodec, RobotModeDataAfterCartesianInfoStillSetsTheGeneration) {
+  // A 1.x pose-only cartesian info first, robot mode data last: one generation for both.
+  const auto bytes = robot_state_of({{4, counting_payload(48)}, {0, robot_mode_payload(29)}});
+  RobotStatePacket state;
+  ASSERT_TRUE(decode_robot_state(bytes, state).ok());
+  EXPECT_EQ(state.version, PrimaryVersion::v1_x);
+  EXPECT_EQ(re_encoded(state), bytes);
+  // The same cartesian info before a 3.5 robot mode data is too short for that generation.
+  EXPECT_EQ(decode_error(robot_state_of({{4, counting_payload(48)}, {0, robot_mode_payload(47)}})),
+            "cartesian info shorter than 101 bytes (3.0+ layout) at 10");
+}
+
+TEST(RobotStateCodec, WithoutRobotModeDataTheCartesianInfoLengthSetsTheGeneration) {
+  for (std::size_t payload : {48U, 95U}) {
+    const auto bytes = robot_state_of({{4, counting_payload(payload)}});
+    RobotStatePacket state;
+    ASSERT_TRUE(decode_robot_state(bytes, state).ok()) << payload;
+    EXPECT_EQ(state.version, PrimaryVersion::v1_x);
+    EXPECT_EQ(re_encoded(state), bytes);
+  }
+  const auto bytes = robot_state_of({{4, counting_payload(96)}});
+  RobotStatePacket state;
+  ASSERT_TRUE(decode_robot_state(bytes, state).ok());
+  EXPECT_EQ(state.version, PrimaryVersion::v3_5_plus);
+  EXPECT_EQ(re_encoded(state), bytes);
+}
+
+// Seeded property: sub-packages of every generation and length, spliced in random order with
+// random tails; whatever decodes must re-encode to exactly the bytes it came from.
+TEST(RobotStateCodec, EveryAcceptedSplicedPacketReEncodesByteForByte) {
+  std::mt19937_64 rng(19);
+  const std::array<std::size_t, 5> robot_mode_lengths{29, 38, 46, 47, 52};
+  const std::array<std::size_t, 5> cartesian_lengths{53, 77, 101, 149, 251};
+  std::size_t decoded = 0;
+  std::size_t mixed = 0;
+  for (int round = 0; round < 2000; ++round) {
+    std::vector<std::pair<std::uint8_t, std::vector<std::uint8_t>>> subs;
+    const std::size_t robot_mode_length = robot_mode_lengths[rng() % 5];
+    const std::size_t cartesian_length = cartesian_lengths[rng() % 5];
+    if (rng() % 8 != 0) subs.emplace_back(0, robot_mode_payload(robot_mode_length));
+    if (rng() % 8 != 0) subs.emplace_back(4, counting_payload(cartesian_length - 5, 3));
+    if (rng() % 2 != 0) subs.emplace_back(1, counting_payload(kJointDataLength - 5 + rng() % 9));
+    if (rng() % 2 != 0) subs.emplace_back(2, std::vector<std::uint8_t>(kToolDataLength - 5 + rng() % 4, 1));
+    if (rng() % 2 != 0) subs.emplace_back(3, counting_payload(rng() % 40));
+    std::shuffle(subs.begin(), subs.end(), rng);
+    const auto bytes = robot_state_of(subs);
+    auto state = std::make_unique<RobotStatePacket>();
+    if (!decode_robot_state(bytes, *state).ok()) continue;
+    ++decoded;
+    // The issue-19 family: a 1.x packet whose cartesian info is as long as a 3.x one.
+    if (state->version == PrimaryVersion::v1_x && state->cartesian_info && cartesian_length >= 101) {
+      ++mixed;
+    }
+    ASSERT_EQ(re_encoded(*state), bytes) << "round " << round;
+  }
+  EXPECT_GT(decoded, 500U);  // the property was exercised, not skipped
+  EXPECT_GT(mixed, 20U);
 }
 
 // ---- ROBOT_MESSAGE ------------------------------------------------------------------------
