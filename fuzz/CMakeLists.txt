@@ -11,3 +11,7 @@ foreach(source ${fuzz_sources})
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
+
+# The seed corpora's generator (an ordinary program, not a fuzz target): scripts/fuzz --seeds.
+add_executable(make_fuzz_seeds tools/make_fuzz_seeds.cpp)
+target_link_libraries(make_fuzz_seeds PRIVATE urteleop::ur)

@@ -1,6 +1,7 @@
 // RTDE decoders on arbitrary bytes, both protocol versions; what decodes re-encodes to the
 // same bytes. The first byte picks a recipe for the data-package decoder.
 
+#include "rtde_fuzz_recipe.hpp"
 #include "urteleop/ur/rtde.hpp"
 
 #include <array>
@@ -50,11 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (auto m = decode_text_message(input, protocol)) same(encode_text_message(*m, protocol, g_out), p, n);
 
     // A recipe chosen by the selector byte: 1..4 variables of various types.
-    RtdeRecipe recipe;
-    recipe.id = static_cast<std::uint8_t>(selector & 0x3U);
-    for (std::size_t i = 0; i < 1U + (selector >> 6U); ++i) {
-      (void)recipe.add(static_cast<RtdeType>((selector + i * 3U) % 10U));
-    }
+    const RtdeRecipe recipe = urteleop::fuzz::rtde_recipe_for_selector(selector);
     static auto package = std::make_unique<RtdeDataPackage>();
     if (decode_data_package(input, recipe, protocol, *package).ok()) {
       same(encode_data_package(recipe, *package, protocol, g_out), p, n);
