@@ -154,7 +154,9 @@ struct RobotStatePacket {
     friend bool operator==(const SubPackage&, const SubPackage&) = default;
   };
 
-  PrimaryVersion version{PrimaryVersion::v3_5_plus};  // from the robot mode data length
+  // From the robot mode data length (without robot mode data: 1.x for a 53-100-byte cartesian
+  // info, else 3.5+). Decoding and encoding lay out every sub-package by it.
+  PrimaryVersion version{PrimaryVersion::v3_5_plus};
   std::optional<RobotModeData> robot_mode_data;
   std::optional<JointData> joint_data;
   std::optional<ToolData> tool_data;
@@ -185,8 +187,9 @@ Result<PrimaryHeader> decode_primary_header(Bytes packet);
 
 /// Decodes a whole ROBOT_STATE packet (header included). Errors: truncated packet or
 /// sub-package, a sub-package length below 5 or past the packet end, a known sub-package shorter
-/// than its smallest layout, a known sub-package sent twice, more sub-packages or opaque bytes
-/// than RobotStatePacket holds.
+/// than its layout in the packet's generation, a known sub-package sent twice, more
+/// sub-packages or opaque bytes than RobotStatePacket holds. What decodes re-encodes, with
+/// `out.version`, to exactly `packet`.
 Status decode_robot_state(Bytes packet, RobotStatePacket& out);
 
 /// Encodes a ROBOT_STATE. When `state.order` is empty the present known sub-packages are
