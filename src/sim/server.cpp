@@ -32,6 +32,14 @@ using detail::Snapshot;
 
 namespace {
 
+// CPU time of the calling thread (ns): what its own work cost, whatever else runs.
+std::int64_t thread_cpu_ns() noexcept {
+  timespec t{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
+}
+
+
 constexpr std::size_t kSnapshotQueue = 256;
 constexpr std::size_t kMessageQueue = 256;
 constexpr std::size_t kInboxQueue = 1024;
@@ -454,8 +462,13 @@ struct SimServer::Impl final : detail::ServerCore {
 
   // ---- Cycle thread ---------------------------------------------------------------------------
   runtime::CycleControl on_cycle(const runtime::CycleInfo& info) noexcept {
+    const std::int64_t cpu_before = thread_cpu_ns();
     const std::uint64_t steps = 1 + std::min(info.missed_before, kMaxCatchUpSteps);
     for (std::uint64_t i = 0; i < steps; ++i) step_once();
+    const std::int64_t cpu = thread_cpu_ns() - cpu_before;
+    if (cpu > longest_cycle_cpu_ns_.load(std::memory_order_relaxed)) {
+      longest_cycle_cpu_ns_.store(cpu, std::memory_order_relaxed);
+    }
     const std::uint64_t one = 1;
     [[maybe_unused]] const auto written = ::write(wake_fd_, &one, sizeof one);
     return runtime::CycleControl::kContinue;
@@ -642,6 +655,7 @@ struct SimServer::Impl final : detail::ServerCore {
 
   // Owner thread.
   runtime::CyclicThread cycle_thread_;
+  std::atomic<std::int64_t> longest_cycle_cpu_ns_{0};  // written by the cycle thread only
   std::thread io_thread_{};
   std::int64_t start_ns_{0};
   bool started_{false};
@@ -686,6 +700,7 @@ ServerStats SimServer::stats() const {
   s.fault_disconnects = i.fault_disconnects_.load(std::memory_order_relaxed);
   s.scripts_received = i.scripts_received_.load(std::memory_order_relaxed);
   s.accept_failures = i.accept_failures_.load(std::memory_order_relaxed);
+  s.longest_cycle_cpu_s = runtime::ns_to_s(i.longest_cycle_cpu_ns_.load(std::memory_order_relaxed));
   for (std::size_t p = 0; p < kServerPortCount; ++p) {
     s.ports[p].accepted = i.ports_[p].accepted.load(std::memory_order_relaxed);
     s.ports[p].open = i.ports_[p].open.load(std::memory_order_relaxed);

@@ -79,10 +79,10 @@ std::size_t describe_flags(std::uint32_t flags, char* out, std::size_t capacity)
 Mapping::Mapping(const MappingConfig& config, const kinematics::Kinematics& kinematics)
     : config_(config),
       kinematics_(&kinematics),
-      joint_limits_(joint_limits_of(kinematics.model(), config.limits.joint_speed_fraction * kTargetJointShare,
-                                    config.limits.joint_acceleration_radps2)),
       position_filter_(config.filter_cutoff_hz > 0.0 ? config.filter_cutoff_hz : 1.0),
-      rotation_filter_(config.filter_cutoff_hz > 0.0 ? config.filter_cutoff_hz : 1.0) {}
+      rotation_filter_(config.filter_cutoff_hz > 0.0 ? config.filter_cutoff_hz : 1.0),
+      joint_limits_(joint_limits_of(kinematics.model(), config.limits.joint_speed_fraction * kTargetJointShare,
+                                    config.limits.joint_acceleration_radps2)) {}
 
 void Mapping::widen_workspace_to(const Vec3& position_m) {
   box_min_ = config_.workspace.min_m.cwiseMin(position_m);

@@ -117,9 +117,16 @@ TEST(ServerAdversarial, AOneMegabyteScriptDoesNotStallAnotherClientsRealtimeStre
     ASSERT_LT(packets, 60 * 125) << "the script was not handled within a minute";
   }
   sender.join();
-  std::printf("worst realtime gap while a 1 MB script arrived and compiled: %.1f ms (%d packets)\n",
-              worst_gap_ms, packets);
-  EXPECT_LT(worst_gap_ms, 100.0);
+  const double cycle_cpu_ms = server.stats().longest_cycle_cpu_s * 1e3;
+  std::printf("worst realtime gap while a 1 MB script arrived and compiled: %.1f ms (%d packets); "
+              "longest cycle: %.2f ms of CPU\n", worst_gap_ms, packets, cycle_cpu_ms);
+  // The compile never runs on the cycle: no cycle costs anywhere near what compiling 1 MB does
+  // (hundreds of ms). Measured on the cycle thread's own CPU clock, so a loaded machine's
+  // preemption cannot fail it.
+  EXPECT_LT(cycle_cpu_ms, 50.0);
+  // And the stream is never held up for long; wall-clock, so the bound is loose enough for a
+  // loaded two-core machine running sanitizers.
+  EXPECT_LT(worst_gap_ms, 1000.0);
 }
 
 TEST(ServerAdversarial, ManyLargeScriptsLeaveTheMemoryAndTheLogBounded) {

@@ -66,6 +66,9 @@ struct ServerStats {
   std::uint64_t fault_disconnects{0};     // connections closed by a disconnect fault
   std::uint64_t scripts_received{0};
   std::uint64_t accept_failures{0};       // accepts that failed for want of descriptors or memory
+  /// The most CPU time one cycle took on the cycle thread (its own thread CPU clock, so that
+  /// preemption by a loaded machine does not count): what the cycle itself costs.
+  double longest_cycle_cpu_s{0.0};
   std::array<PortStats, kServerPortCount> ports{};
 };
 
