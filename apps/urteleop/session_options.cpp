@@ -5,6 +5,10 @@
 
 #include "urteleop/config/yaml_reader.hpp"
 #include "urteleop/device/spec.hpp"
+#include "urteleop/teleop/controllers.hpp"
+
+#include <string>
+#include <vector>
 
 namespace urteleop::app {
 
@@ -16,8 +20,14 @@ void add_session_options(CLI::App& app, SessionOptions& o, bool robot_options) {
     robot->excludes(sim);
   }
   app.add_option("--device", o.device, "input device: touch[:NAME], spacemouse, scripted:PROFILE[,k=v...], replay:FILE");
-  app.add_option("--controller", o.controller, "paper, paper-speedl-only, feedback, servo or joint")
-      ->check(CLI::IsMember({"paper", "paper-speedl-only", "feedback", "servo", "joint"}));
+  std::vector<std::string> controllers;
+  std::string controller_help;
+  for (const teleop::ControllerName& entry : teleop::kControllerNames) {
+    controller_help += controllers.empty() ? "" : &entry == &teleop::kControllerNames.back() ? " or " : ", ";
+    controllers.emplace_back(entry.name);
+    controller_help += entry.name;
+  }
+  app.add_option("--controller", o.controller, controller_help)->check(CLI::IsMember(controllers));
   app.add_option("--rate", o.rate_hz, "control rate in Hz (1..1000)")->check(number_in(teleop::kRateRange));
   app.add_option("--duration", o.duration_s, "seconds to run, up to 1e6 (0: until Ctrl-C)")
       ->check(number_in(teleop::kDurationRange));

@@ -169,7 +169,7 @@ std::string fig5_gp(const PaperResults& r) {
   std::string gp = plot_header("fig5.png", 1000, 720);
   gp += format("set multiplot layout 2,1 title \"Fig. 5: TCP speed under the paper's loop (speedl at %g Hz, movel "
                "every %d cycles), random motion — %s %s\"\n",
-               r.fig5.rate_hz, teleop::ControllerConfig{}.correction_every_cycles,
+               r.fig5.rate_hz, teleop::PaperControllerConfig{}.correction_every_cycles,
                model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
   gp += "set xlabel 'time (s)'\nset key top right box opaque\n";
   gp += "set ylabel 'linear speed (m/s)'\n"
@@ -346,8 +346,8 @@ std::string report_markdown(const PaperResults& r, const ReportOptions& options)
                "target's displacement from the first to the last cycle (%g s after the motion ends); actual: the "
                "TCP's; error: their difference, direction ignored, as in the paper. The last column is the 3-D "
                "distance between target and TCP at the end.\n\n",
-               o.paper_rate_hz, teleop::ControllerConfig{}.paper_speedl_acceleration_mps2,
-               teleop::ControllerConfig{}.paper_speedl_time_s, o.settle_s);
+               o.paper_rate_hz, teleop::PaperControllerConfig{}.paper_speedl_acceleration_mps2,
+               teleop::PaperControllerConfig{}.paper_speedl_time_s, o.settle_s);
   md += "| motion | paper expected (m) | paper actual (m) | paper error (m) | expected (m) | actual (m) | error (m) "
         "| final error (mm) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (std::size_t i = 0; i < r.table2.size(); ++i) {
@@ -365,7 +365,7 @@ std::string report_markdown(const PaperResults& r, const ReportOptions& options)
                "pose every %d cycles (`paper`). %llu corrections; final error %.3f mm; peak TCP acceleration "
                "%.2f m/s², peak jerk %.0f m/s³; stops of the TCP while the target moved: %d.\n\n"
                "![Fig. 5](fig5.png)\n\nData: `fig5.csv`; plot: `fig5.gp`.\n\n",
-               r.fig5.rate_hz, teleop::ControllerConfig{}.correction_every_cycles,
+               r.fig5.rate_hz, teleop::PaperControllerConfig{}.correction_every_cycles,
                static_cast<unsigned long long>(f5.corrections), f5.final_error_mm, f5.peak_acceleration_mps2,
                f5.peak_jerk_mps3, f5.stops);
 

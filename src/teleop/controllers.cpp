@@ -1,5 +1,6 @@
+#include "urteleop/teleop/controllers.hpp"
+
 #include "urteleop/math/lie.hpp"
-#include "urteleop/teleop/controller.hpp"
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
@@ -11,20 +12,15 @@
 namespace urteleop::teleop {
 
 std::string_view to_string(ControllerKind kind) {
-  switch (kind) {
-    case ControllerKind::paper: return "paper";
-    case ControllerKind::paper_speedl_only: return "paper-speedl-only";
-    case ControllerKind::feedback: return "feedback";
-    case ControllerKind::servo: return "servo";
-    case ControllerKind::joint: return "joint";
+  for (const ControllerName& entry : kControllerNames) {
+    if (entry.kind == kind) return entry.name;
   }
   return "unknown";
 }
 
 std::optional<ControllerKind> parse_controller(std::string_view name) {
-  for (const ControllerKind kind : {ControllerKind::paper, ControllerKind::paper_speedl_only,
-                                    ControllerKind::feedback, ControllerKind::servo, ControllerKind::joint}) {
-    if (name == to_string(kind)) return kind;
+  for (const ControllerName& entry : kControllerNames) {
+    if (entry.name == name) return entry.kind;
   }
   return std::nullopt;
 }
@@ -51,166 +47,139 @@ math::JointVector joint_velocity_for(const kinematics::Kinematics& kin, const ma
   return to_array(qd);
 }
 
-// The paper's Algorithm 1: every cycle speedl with the mapped velocity, and every N cycles a
-// position move to the expected pose. `joint_space` runs the same loop with speedj and movej.
-class PaperController final : public Controller {
- public:
-  PaperController(ControllerKind kind, const ControllerConfig& config, const kinematics::Kinematics& kin)
-      : kind_(kind), config_(config), kinematics_(&kin) {}
-
-  ControllerKind kind() const override { return kind_; }
-  void reset() override {
-    counter_ = 0;
-    waiting_ = false;
-  }
-
-  ControlOutput step(const ControlInput& in) override {
-    ControlOutput out;
-    if (in.just_engaged) reset();
-    if (waiting_) {
-      if (correction_done(in)) {
-        waiting_ = false;
-      } else {
-        out.waiting = true;
-        return out;
-      }
-    }
-    ++counter_;
-    const bool corrections = kind_ != ControllerKind::paper_speedl_only;
-    if (corrections && counter_ >= config_.correction_every_cycles) {
-      counter_ = 0;
-      out.correction = true;
-      out.command = correction(in);
-      if (out.command && config_.wait_for_correction) {
-        waiting_ = true;
-        correction_target_ = in.target;
-        correction_started_s_ = in.time_s;
-      }
-      if (out.command) return out;
-    }
-    if (kind_ == ControllerKind::joint) {
-      out.command = ur::Command::speedj(joint_velocity_for(*kinematics_, in.q, in.target_twist),
-                                        config_.joint_acceleration_radps2, config_.paper_speedl_time_s);
-    } else {
-      out.command = ur::Command::speedl(to_array(in.target_twist.vector()), config_.paper_speedl_acceleration_mps2,
-                                        config_.paper_speedl_time_s);
-    }
-    return out;
-  }
-
- private:
-  std::optional<ur::Command> correction(const ControlInput& in) const {
-    if (kind_ == ControllerKind::joint) {
-      const auto q = kinematics_->inverse_nearest(in.target, in.q);
-      if (!q) return std::nullopt;
-      return ur::Command::movej(*q, config_.correction_acceleration, config_.correction_velocity);
-    }
-    return ur::Command::movel(math::to_ur_pose(in.target), config_.correction_acceleration,
-                              config_.correction_velocity);
-  }
-
-  bool correction_done(const ControlInput& in) const {
-    if (in.time_s - correction_started_s_ >= config_.correction_timeout_s) return true;
-    const bool arrived = math::position_distance(in.tcp, correction_target_) <= config_.correction_tolerance_m;
-    const bool at_rest = in.tcp_twist.linear_mps.norm() < 1e-3 && in.tcp_twist.angular_radps.norm() < 1e-2;
-    return arrived && at_rest && in.time_s - correction_started_s_ > in.period_s;
-  }
-
-  ControllerKind kind_;
-  ControllerConfig config_;
-  const kinematics::Kinematics* kinematics_;
-  int counter_{0};
-  bool waiting_{false};
-  Pose correction_target_;
-  double correction_started_s_{0.0};
-};
-
-// speedl with velocity feedforward plus proportional pose feedback. Continuous: it never stops
-// the arm to correct, and its command changes by at most the acceleration limit per period.
-class FeedbackController final : public Controller {
- public:
-  FeedbackController(const ControllerConfig& config, const MotionLimits& limits)
-      : config_(config), limits_(limits) {}
-
-  ControllerKind kind() const override { return ControllerKind::feedback; }
-  void reset() override { previous_ = {}; }
-
-  ControlOutput step(const ControlInput& in) override {
-    if (in.just_engaged) previous_ = in.tcp_twist;
-    const Vec3 position_error = in.target.position_m - in.tcp.position_m;
-    const Vec3 rotation_error = math::log_so3(in.target.rotation * in.tcp.rotation.transpose());
-    Twist wanted{in.target_twist.linear_mps + config_.position_gain_per_s * position_error,
-                 in.target_twist.angular_radps + config_.rotation_gain_per_s * rotation_error};
-    wanted.linear_mps = clamp_norm(wanted.linear_mps, limits_.linear_speed_mps * config_.speed_headroom);
-    wanted.angular_radps = clamp_norm(wanted.angular_radps, limits_.angular_speed_radps * config_.speed_headroom);
-    // The arm reaches each command within one period only if it changes by no more than a·dt.
-    const double dv = config_.acceleration_mps2 * in.period_s;
-    const double dw = config_.angular_acceleration_radps2 * in.period_s;
-    Twist command{previous_.linear_mps + clamp_norm(wanted.linear_mps - previous_.linear_mps, dv),
-                  previous_.angular_radps + clamp_norm(wanted.angular_radps - previous_.angular_radps, dw)};
-    previous_ = command;
-    ControlOutput out;
-    out.command = ur::Command::speedl(to_array(command.vector()), config_.acceleration_mps2,
-                                      config_.speed_time_periods * in.period_s,
-                                      config_.angular_acceleration_radps2);
-    return out;
-  }
-
- private:
-  ControllerConfig config_;
-  MotionLimits limits_;
-  Twist previous_;
-};
-
-// servoj to the IK solution of the target nearest the current joints.
-class ServoController final : public Controller {
- public:
-  ServoController(const ControllerConfig& config, const kinematics::Kinematics& kin)
-      : config_(config), kinematics_(&kin) {}
-
-  ControllerKind kind() const override { return ControllerKind::servo; }
-  void reset() override { have_previous_ = false; }
-
-  ControlOutput step(const ControlInput& in) override {
-    if (in.just_engaged) reset();
-    const math::JointVector& seed = have_previous_ ? previous_q_ : in.q;
-    ControlOutput out;
-    // servoj's tracker trails a moving set-point by about (lookahead + 2/√gain)·v; leading the
-    // target along its own velocity by that time cancels the lag on smooth motion.
-    const Pose setpoint = config_.servo_lead_lag
-                              ? math::integrate_twist(in.target, in.target_twist,
-                                                      config_.servo_lookahead_s + 2.0 / std::sqrt(config_.servo_gain))
-                              : in.target;
-    const auto q = kinematics_->inverse_nearest(setpoint, seed);
-    if (!q) return out;  // the mapping keeps targets reachable; nothing sensible to send
-    previous_q_ = *q;
-    have_previous_ = true;
-    // t a little longer than the period keeps the program alive until the next servoj arrives.
-    out.command = ur::Command::servoj(*q, config_.speed_time_periods * in.period_s, config_.servo_lookahead_s,
-                                      config_.servo_gain);
-    return out;
-  }
-
- private:
-  ControllerConfig config_;
-  const kinematics::Kinematics* kinematics_;
-  math::JointVector previous_q_{};
-  bool have_previous_{false};
-};
+template <typename Config>
+CorrectingController::Corrections corrections_of(const Config& c, bool enabled) {
+  return {enabled, c.correction_every_cycles, c.wait_for_correction, c.correction_tolerance_m,
+          c.correction_timeout_s};
+}
 
 }  // namespace
 
-std::unique_ptr<Controller> make_controller(ControllerKind kind, const ControllerConfig& config,
+// ---- CorrectingController ----------------------------------------------------------------
+
+void CorrectingController::reset() {
+  counter_ = 0;
+  waiting_ = false;
+}
+
+ControlOutput CorrectingController::step(const ControlInput& in) {
+  ControlOutput out;
+  if (in.just_engaged) reset();
+  if (waiting_) {
+    if (correction_done(in)) {
+      waiting_ = false;
+    } else {
+      out.waiting = true;
+      return out;
+    }
+  }
+  ++counter_;
+  if (corrections_.enabled && counter_ >= corrections_.every_cycles) {
+    counter_ = 0;
+    out.correction = true;
+    out.command = correction(in);
+    if (out.command && corrections_.wait) {
+      waiting_ = true;
+      correction_target_ = in.target;
+      correction_started_s_ = in.time_s;
+    }
+    if (out.command) return out;
+  }
+  out.command = stream(in);
+  return out;
+}
+
+bool CorrectingController::correction_done(const ControlInput& in) const {
+  if (in.time_s - correction_started_s_ >= corrections_.timeout_s) return true;
+  const bool arrived = math::position_distance(in.tcp, correction_target_) <= corrections_.tolerance_m;
+  const bool at_rest = in.tcp_twist.linear_mps.norm() < 1e-3 && in.tcp_twist.angular_radps.norm() < 1e-2;
+  return arrived && at_rest && in.time_s - correction_started_s_ > in.period_s;
+}
+
+// ---- PaperController ---------------------------------------------------------------------
+
+PaperController::PaperController(const PaperControllerConfig& config, bool corrections)
+    : CorrectingController(corrections_of(config, corrections)), config_(config) {}
+
+ur::Command PaperController::stream(const ControlInput& in) const {
+  return ur::Command::speedl(to_array(in.target_twist.vector()), config_.paper_speedl_acceleration_mps2,
+                             config_.paper_speedl_time_s);
+}
+
+std::optional<ur::Command> PaperController::correction(const ControlInput& in) const {
+  return ur::Command::movel(math::to_ur_pose(in.target), config_.correction_acceleration,
+                            config_.correction_velocity);
+}
+
+// ---- JointController ---------------------------------------------------------------------
+
+JointController::JointController(const JointControllerConfig& config, const kinematics::Kinematics& kinematics)
+    : CorrectingController(corrections_of(config, true)), config_(config), kinematics_(&kinematics) {}
+
+ur::Command JointController::stream(const ControlInput& in) const {
+  return ur::Command::speedj(joint_velocity_for(*kinematics_, in.q, in.target_twist),
+                             config_.joint_acceleration_radps2, config_.speedj_time_s);
+}
+
+std::optional<ur::Command> JointController::correction(const ControlInput& in) const {
+  const auto q = kinematics_->inverse_nearest(in.target, in.q);
+  if (!q) return std::nullopt;
+  return ur::Command::movej(*q, config_.correction_acceleration, config_.correction_velocity);
+}
+
+// ---- FeedbackController ------------------------------------------------------------------
+
+ControlOutput FeedbackController::step(const ControlInput& in) {
+  if (in.just_engaged) previous_ = in.tcp_twist;
+  const Vec3 position_error = in.target.position_m - in.tcp.position_m;
+  const Vec3 rotation_error = math::log_so3(in.target.rotation * in.tcp.rotation.transpose());
+  Twist wanted{in.target_twist.linear_mps + config_.position_gain_per_s * position_error,
+               in.target_twist.angular_radps + config_.rotation_gain_per_s * rotation_error};
+  wanted.linear_mps = clamp_norm(wanted.linear_mps, limits_.linear_speed_mps * config_.speed_headroom);
+  wanted.angular_radps = clamp_norm(wanted.angular_radps, limits_.angular_speed_radps * config_.speed_headroom);
+  // The arm reaches each command within one period only if it changes by no more than a·dt.
+  const double dv = config_.acceleration_mps2 * in.period_s;
+  const double dw = config_.angular_acceleration_radps2 * in.period_s;
+  Twist command{previous_.linear_mps + clamp_norm(wanted.linear_mps - previous_.linear_mps, dv),
+                previous_.angular_radps + clamp_norm(wanted.angular_radps - previous_.angular_radps, dw)};
+  previous_ = command;
+  ControlOutput out;
+  out.command = ur::Command::speedl(to_array(command.vector()), config_.acceleration_mps2,
+                                    config_.speed_time_periods * in.period_s, config_.angular_acceleration_radps2);
+  return out;
+}
+
+// ---- ServoController ---------------------------------------------------------------------
+
+ControlOutput ServoController::step(const ControlInput& in) {
+  if (in.just_engaged) reset();
+  const math::JointVector& seed = have_previous_ ? previous_q_ : in.q;
+  ControlOutput out;
+  // servoj's tracker trails a moving set-point by about (lookahead + 2/√gain)·v; leading the
+  // target along its own velocity by that time cancels the lag on smooth motion.
+  const Pose setpoint = config_.servo_lead_lag
+                            ? math::integrate_twist(in.target, in.target_twist,
+                                                    config_.servo_lookahead_s + 2.0 / std::sqrt(config_.servo_gain))
+                            : in.target;
+  const auto q = kinematics_->inverse_nearest(setpoint, seed);
+  if (!q) return out;  // the mapping keeps targets reachable; nothing sensible to send
+  previous_q_ = *q;
+  have_previous_ = true;
+  out.command = ur::Command::servoj(*q, config_.speed_time_periods * in.period_s, config_.servo_lookahead_s,
+                                    config_.servo_gain);
+  return out;
+}
+
+// ---- make_controller ---------------------------------------------------------------------
+
+std::unique_ptr<Controller> make_controller(ControllerKind kind, const ControllerConfigs& configs,
                                             const MotionLimits& limits, const kinematics::Kinematics& kinematics) {
   switch (kind) {
-    case ControllerKind::paper:
-    case ControllerKind::paper_speedl_only:
-    case ControllerKind::joint:
-      return std::make_unique<PaperController>(kind, config, kinematics);
-    case ControllerKind::feedback:
-      return std::make_unique<FeedbackController>(config, limits);
-    case ControllerKind::servo:
-      return std::make_unique<ServoController>(config, kinematics);
+    case ControllerKind::paper: return std::make_unique<PaperController>(configs.paper);
+    case ControllerKind::paper_speedl_only: return std::make_unique<PaperSpeedlOnlyController>(configs.paper);
+    case ControllerKind::feedback: return std::make_unique<FeedbackController>(configs.feedback, limits);
+    case ControllerKind::servo: return std::make_unique<ServoController>(configs.servo, kinematics);
+    case ControllerKind::joint: return std::make_unique<JointController>(configs.joint, kinematics);
   }
   return nullptr;
 }

@@ -6,6 +6,8 @@
 #include "urteleop/math/pose.hpp"
 
 #include <cstdio>
+#include <initializer_list>
+#include <optional>
 #include <string>
 
 
@@ -128,39 +130,55 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
                                "paper_acceleration", "paper_speedl_time", "correction_every", "correction_acceleration",
                                "correction_velocity", "wait_for_correction", "position_gain", "rotation_gain",
                                "speed_headroom", "servo_lookahead", "servo_gain", "servo_lead"});
-  ControllerConfig& cc = c.teleop.controller_config;
+  ControllerConfigs& cc = c.teleop.controller_config;
   if (n["controller"]) {
-    const std::string name = r.choice(n["controller"], "control.controller",
-                                      {"paper", "paper-speedl-only", "feedback", "servo", "joint"});
-    c.teleop.controller = *parse_controller(name);
+    const std::string name = r.text(n["controller"], "control.controller");
+    const std::optional<ControllerKind> kind = parse_controller(name);
+    if (!kind) {
+      std::string list;
+      for (const ControllerName& entry : kControllerNames) list += (list.empty() ? "" : ", ") + std::string(entry.name);
+      r.fail(n["controller"], "control.controller", "expected one of " + list + ", got '" + name + "'");
+    }
+    c.teleop.controller = *kind;
   }
   if (n["rate_hz"]) c.teleop.period_s = 1.0 / r.in_range(n["rate_hz"], "control.rate_hz", kRateRange);
   if (n["duration_s"]) c.duration_s = r.in_range(n["duration_s"], "control.duration_s", kDurationRange);
   if (n["stop_acceleration"]) c.teleop.stop_acceleration_mps2 = r.positive(n["stop_acceleration"], "control.stop_acceleration");
   if (n["fifo_priority"]) c.fifo_priority = static_cast<int>(r.integer(n["fifo_priority"], "control.fifo_priority", 0, 99));
-  const auto pos = [&](const char* key, double& out) {
-    if (n[key]) out = r.positive(n[key], std::string("control.") + key);
+  // One key may set the same parameter of several controllers.
+  const auto pos = [&](const char* key, std::initializer_list<double*> out) {
+    if (!n[key]) return;
+    const double v = r.positive(n[key], std::string("control.") + key);
+    for (double* o : out) *o = v;
   };
-  pos("acceleration", cc.acceleration_mps2);
-  pos("angular_acceleration", cc.angular_acceleration_radps2);
-  pos("joint_acceleration", cc.joint_acceleration_radps2);
-  pos("speed_time_periods", cc.speed_time_periods);
-  pos("paper_acceleration", cc.paper_speedl_acceleration_mps2);
-  pos("paper_speedl_time", cc.paper_speedl_time_s);
-  pos("correction_acceleration", cc.correction_acceleration);
-  pos("correction_velocity", cc.correction_velocity);
-  pos("position_gain", cc.position_gain_per_s);
-  pos("rotation_gain", cc.rotation_gain_per_s);
-  if (n["speed_headroom"]) cc.speed_headroom = r.in_range(n["speed_headroom"], "control.speed_headroom", kSpeedHeadroomRange);
+  pos("acceleration", {&cc.feedback.acceleration_mps2});
+  pos("angular_acceleration", {&cc.feedback.angular_acceleration_radps2});
+  pos("joint_acceleration", {&cc.joint.joint_acceleration_radps2});
+  pos("speed_time_periods", {&cc.feedback.speed_time_periods, &cc.servo.speed_time_periods});
+  pos("paper_acceleration", {&cc.paper.paper_speedl_acceleration_mps2});
+  pos("paper_speedl_time", {&cc.paper.paper_speedl_time_s, &cc.joint.speedj_time_s});
+  pos("correction_acceleration", {&cc.paper.correction_acceleration, &cc.joint.correction_acceleration});
+  pos("correction_velocity", {&cc.paper.correction_velocity, &cc.joint.correction_velocity});
+  pos("position_gain", {&cc.feedback.position_gain_per_s});
+  pos("rotation_gain", {&cc.feedback.rotation_gain_per_s});
+  if (n["speed_headroom"]) {
+    cc.feedback.speed_headroom = r.in_range(n["speed_headroom"], "control.speed_headroom", kSpeedHeadroomRange);
+  }
   if (n["servo_lookahead"]) {
-    cc.servo_lookahead_s = r.in_range(n["servo_lookahead"], "control.servo_lookahead", kServoLookaheadRange);
+    cc.servo.servo_lookahead_s = r.in_range(n["servo_lookahead"], "control.servo_lookahead", kServoLookaheadRange);
   }
-  if (n["servo_gain"]) cc.servo_gain = r.in_range(n["servo_gain"], "control.servo_gain", kServoGainRange);
+  if (n["servo_gain"]) cc.servo.servo_gain = r.in_range(n["servo_gain"], "control.servo_gain", kServoGainRange);
   if (n["correction_every"]) {
-    cc.correction_every_cycles = static_cast<int>(r.integer(n["correction_every"], "control.correction_every", 1, 1000000));
+    const int every = static_cast<int>(r.integer(n["correction_every"], "control.correction_every", 1, 1000000));
+    cc.paper.correction_every_cycles = every;
+    cc.joint.correction_every_cycles = every;
   }
-  if (n["servo_lead"]) cc.servo_lead_lag = r.boolean(n["servo_lead"], "control.servo_lead");
-  if (n["wait_for_correction"]) cc.wait_for_correction = r.boolean(n["wait_for_correction"], "control.wait_for_correction");
+  if (n["servo_lead"]) cc.servo.servo_lead_lag = r.boolean(n["servo_lead"], "control.servo_lead");
+  if (n["wait_for_correction"]) {
+    const bool wait = r.boolean(n["wait_for_correction"], "control.wait_for_correction");
+    cc.paper.wait_for_correction = wait;
+    cc.joint.wait_for_correction = wait;
+  }
 }
 
 void read_device(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {

@@ -3,22 +3,10 @@
 #include "urteleop/math/lie.hpp"
 
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 
 namespace urteleop::teleop {
-
-std::string_view to_string(SupervisorState state) {
-  switch (state) {
-    case SupervisorState::waiting_for_robot: return "waiting-for-robot";
-    case SupervisorState::idle: return "idle";
-    case SupervisorState::teleoperating: return "teleoperating";
-    case SupervisorState::device_stale: return "device-stale";
-    case SupervisorState::robot_stale: return "robot-stale";
-    case SupervisorState::robot_not_ready: return "robot-not-ready";
-    case SupervisorState::invalid_input: return "invalid-input";
-    case SupervisorState::stopped: return "stopped";
-  }
-  return "unknown";
-}
 
 namespace {
 
@@ -42,14 +30,21 @@ std::array<double, 6> to_array(const math::Twist& t) {
 }  // namespace
 
 Teleoperator::Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& kinematics,
-                           const TeleoperatorConfig& config)
+                           const TeleoperatorConfig& config, std::unique_ptr<Controller> controller)
     : link_(&link),
       kinematics_(&kinematics),
       config_(config),
       mapping_(config.mapping, kinematics),
-      controller_(make_controller(config.controller, config.controller_config, config.mapping.limits, kinematics)),
+      controller_(std::move(controller)),
       guard_(kinematics, config.mapping.limits),
-      state_check_(kinematics, config.state_check) {}
+      state_check_(kinematics, config.state_check) {
+  if (!controller_) throw std::invalid_argument("Teleoperator: the controller must not be null");
+}
+
+Teleoperator::Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& kinematics,
+                           const TeleoperatorConfig& config)
+    : Teleoperator(link, kinematics, config,
+                   make_controller(config.controller, config.controller_config, config.mapping.limits, kinematics)) {}
 
 bool Teleoperator::send(const ur::Command& command, CycleResult& result) noexcept {
   const ur::SendResult sent = link_->send(command);
@@ -61,27 +56,29 @@ bool Teleoperator::send(const ur::Command& command, CycleResult& result) noexcep
   return sent.ok();
 }
 
-void Teleoperator::halt(SupervisorState reason, CycleResult& result) noexcept {
-  if (moving_ && send(ur::Command::stopl(config_.stop_acceleration_mps2), result)) moving_ = false;
-  if (was_engaged_ && !fault_latched_) {
-    // A fault while teleoperating: resume only when the operator engages again.
-    fault_latched_ = true;
-    clutch_seen_open_ = false;
-    rearm_requested_ = false;
+void Teleoperator::apply(const SupervisorDecision& decision, CycleResult& result) noexcept {
+  if (decision.send_stop && send(ur::Command::stopl(config_.stop_acceleration_mps2), result)) {
+    supervisor_.stop_sent();
   }
-  mapping_.reset();
-  controller_->reset();
-  guard_.reset();
-  state_ = reason;
-  result.state = reason;
-  result.record.state = static_cast<std::uint8_t>(reason);
+  switch (decision.action) {
+    case SupervisorAction::halt:
+      mapping_.reset();
+      controller_->reset();
+      guard_.reset();
+      break;
+    case SupervisorAction::idle: guard_.reset(); break;
+    case SupervisorAction::nothing:
+    case SupervisorAction::run_mapping:
+    case SupervisorAction::run_controller: break;
+  }
+  result.state = decision.state;
+  result.record.state = static_cast<std::uint8_t>(decision.state);
 }
 
 void Teleoperator::stop() noexcept {
-  if (state_ == SupervisorState::stopped) return;
+  if (supervisor_.state() == SupervisorState::stopped) return;
   link_->send(ur::Command::stopl(config_.stop_acceleration_mps2));
-  moving_ = false;
-  state_ = SupervisorState::stopped;
+  supervisor_.stop();
 }
 
 CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcept {
@@ -94,72 +91,45 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   const double dt = rec.period_s > 0.0 ? rec.period_s : config_.period_s;
   previous_time_s_ = now_s;
   rec.device_buttons = device.sample.buttons;
-  if (device.status != device::ReadStatus::kNoSample && finite_sample(device.sample)) {
+  const bool sample_finite = finite_sample(device.sample);
+  if (device.status != device::ReadStatus::kNoSample && sample_finite) {
     rec.device_pose = math::to_ur_pose(device.sample.pose);
   }
 
-  if (state_ == SupervisorState::stopped) {
-    result.state = state_;
-    rec.state = static_cast<std::uint8_t>(state_);
-    return result;
+  // Gather the supervisor's inputs.
+  SupervisorInputs in;
+  if (supervisor_.state() != SupervisorState::stopped) {
+    in.robot_fresh = link_->latest(robot_);
+    in.has_robot_state = robot_.sequence != 0;
   }
-
-  // Robot first: with no trustworthy state nothing may move.
-  const bool fresh = link_->latest(robot_);
-  if (robot_.sequence == 0) {
-    state_ = SupervisorState::waiting_for_robot;
-    result.state = state_;
-    rec.state = static_cast<std::uint8_t>(state_);
-    return result;
-  }
-  rec.actual_pose = robot_.tcp_pose;
-  rec.actual_twist = robot_.tcp_twist;
-  result.robot_mode = robot_.robot_mode;
-  result.safety_mode = robot_.safety_mode;
-  if (!finite_robot_state(robot_)) {
-    halt(SupervisorState::invalid_input, result);
-    return result;
-  }
-  if (const StateVerdict verdict = state_check_.check(robot_); verdict != StateVerdict::plausible) {
-    last_implausible_ = describe(verdict);
-    halt(SupervisorState::invalid_input, result);
-    rec.mapping_flags |= kImplausibleState;
-    return result;
-  }
-  if (!fresh) {
-    halt(SupervisorState::robot_stale, result);
-    return result;
-  }
-  if (robot_.protective_stop() || robot_.robot_mode != ur::RobotMode::running) {
-    moving_ = false;  // the controller has stopped the arm itself and refuses scripts
-    halt(SupervisorState::robot_not_ready, result);
-    return result;
-  }
-
-  // Then the device.
-  if (device.status != device::ReadStatus::kFresh) {
-    halt(SupervisorState::device_stale, result);
-    return result;
-  }
-  if (!device.sample.valid || !finite_sample(device.sample)) {
-    halt(SupervisorState::invalid_input, result);
-    return result;
-  }
-
-  const std::uint32_t clutch = config_.mapping.clutch_buttons;
-  const bool pressed = clutch == 0 || (device.sample.buttons & clutch) != 0;
-  if (fault_latched_) {
-    if (!pressed) clutch_seen_open_ = true;
-    const bool reengaged = clutch != 0 ? clutch_seen_open_ && pressed : rearm_requested_;
-    if (!reengaged) {
-      // The fault has cleared; keep reporting it until the operator acts.
-      result.state = state_;
-      rec.state = static_cast<std::uint8_t>(state_);
-      return result;
+  bool implausible = false;
+  if (in.has_robot_state) {
+    rec.actual_pose = robot_.tcp_pose;
+    rec.actual_twist = robot_.tcp_twist;
+    result.robot_mode = robot_.robot_mode;
+    result.safety_mode = robot_.safety_mode;
+    in.robot_finite = finite_robot_state(robot_);
+    if (in.robot_finite) {
+      const StateVerdict verdict = state_check_.check(robot_);
+      in.robot_plausible = verdict == StateVerdict::plausible;
+      if (!in.robot_plausible) {
+        last_implausible_ = describe(verdict);
+        implausible = true;
+      }
     }
-    fault_latched_ = false;
-    rearm_requested_ = false;
+    in.protective_stop = robot_.protective_stop();
+    in.robot_running = robot_.robot_mode == ur::RobotMode::running;
   }
+  in.device_status = device.status;
+  in.device_valid = device.sample.valid && sample_finite;
+  const std::uint32_t clutch = config_.mapping.clutch_buttons;
+  in.has_clutch = clutch != 0;
+  in.clutch_pressed = (device.sample.buttons & clutch) != 0;
+
+  SupervisorDecision decision = supervisor_.step(in);
+  apply(decision, result);
+  if (implausible) rec.mapping_flags |= kImplausibleState;
+  if (decision.action != SupervisorAction::run_mapping) return result;
 
   const math::Pose tcp = math::from_ur_pose(robot_.tcp_pose);
   const MappingOutput mapped = mapping_.step(device.sample, device.kind, tcp, robot_.q, dt);
@@ -168,33 +138,23 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   rec.target_twist = to_array(mapped.target_twist);
   rec.position_error_m = math::position_distance(mapped.target, tcp);
   rec.rotation_error_rad = math::rotation_distance(mapped.target, tcp);
-  if ((mapped.flags & kInvalidSample) != 0) {
-    halt(SupervisorState::invalid_input, result);
-    return result;
-  }
-  if (!mapped.engaged) {
-    if (moving_ && send(ur::Command::stopl(config_.stop_acceleration_mps2), result)) moving_ = false;
-    guard_.reset();
-    was_engaged_ = was_engaged_ || mapped.just_disengaged;
-    state_ = SupervisorState::idle;
-    result.state = state_;
-    rec.state = static_cast<std::uint8_t>(state_);
-    return result;
-  }
-  was_engaged_ = true;
+  decision = supervisor_.after_mapping(
+      MappingVerdict{(mapped.flags & kInvalidSample) != 0, mapped.engaged, mapped.just_disengaged});
+  apply(decision, result);
+  if (decision.action != SupervisorAction::run_controller) return result;
 
-  ControlInput in;
-  in.time_s = now_s;
-  in.period_s = config_.period_s;
-  in.engaged = true;
-  in.just_engaged = mapped.just_engaged;
-  in.target = mapped.target;
-  in.target_twist = mapped.target_twist;
-  in.q = robot_.q;
-  in.tcp = tcp;
-  in.tcp_twist = twist_of(robot_.tcp_twist);
+  ControlInput control;
+  control.time_s = now_s;
+  control.period_s = config_.period_s;
+  control.engaged = true;
+  control.just_engaged = mapped.just_engaged;
+  control.target = mapped.target;
+  control.target_twist = mapped.target_twist;
+  control.q = robot_.q;
+  control.tcp = tcp;
+  control.tcp_twist = twist_of(robot_.tcp_twist);
   if (mapped.just_engaged) guard_.reset();
-  const ControlOutput out = controller_->step(in);
+  const ControlOutput out = controller_->step(control);
   result.correction = out.correction;
   rec.correction = out.correction;
   // Whatever the controller asks for, the guard keeps it within the speed and joint limits.
@@ -203,14 +163,11 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   rec.mapping_flags |= guarded.flags;
   if (guarded.command) {
     if (!send(*guarded.command, result) && result.send_status == ur::SendStatus::invalid_command) {
-      halt(SupervisorState::invalid_input, result);
+      apply(supervisor_.command_refused(), result);
       return result;
     }
-    moving_ = true;
+    supervisor_.motion_sent();
   }
-  state_ = SupervisorState::teleoperating;
-  result.state = state_;
-  rec.state = static_cast<std::uint8_t>(state_);
   return result;
 }
 

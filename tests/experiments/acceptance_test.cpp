@@ -49,7 +49,7 @@ TEST(Acceptance, FeedbackEndsOnTheTargetWithoutStopsOrExcessAcceleration) {
     EXPECT_LT(s.final_error_rad, 0.002);
     EXPECT_EQ(run.result.protective_stops, 0U);
     EXPECT_EQ(run.result.final_state, teleop::SupervisorState::teleoperating);
-    const teleop::ControllerConfig limits;
+    const teleop::FeedbackControllerConfig limits;
     const telemetry::CycleRecord* previous = nullptr;
     for (const telemetry::CycleRecord& r : run.result.records) {
       ASSERT_EQ(r.command_kind, static_cast<std::uint8_t>(ur::CommandKind::speedl)) << r.cycle;
@@ -93,7 +93,7 @@ TEST(Acceptance, SpeedlOnlyDriftsByMillimetresGrowingWithSpeedAndSharpness) {
 
 TEST(Acceptance, PaperControllerCorrectsEveryNCycles) {
   const MotionRun run = run_motion("random,seed=3", teleop::ControllerKind::paper);
-  const int n = teleop::ControllerConfig{}.correction_every_cycles;
+  const int n = teleop::PaperControllerConfig{}.correction_every_cycles;
   std::vector<std::uint64_t> corrections;
   for (const telemetry::CycleRecord& r : run.result.records) {
     if (r.correction) {

@@ -1,6 +1,6 @@
 #include "support.hpp"
 
-#include "urteleop/teleop/controller.hpp"
+#include "urteleop/teleop/controllers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -28,10 +28,10 @@ ControlInput input_at(const math::Pose& target, const math::Twist& twist, double
 }
 
 TEST(PaperController, SpeedlEveryCycleAndAMovelEveryNCycles) {
-  ControllerConfig config;
+  PaperControllerConfig config;
   config.correction_every_cycles = 5;
   config.wait_for_correction = false;
-  auto controller = make_controller(ControllerKind::paper, config, {}, ur10());
+  auto controller = std::make_unique<PaperController>(config);
   const math::Pose home = ur10().forward(kHomeQ);
   const math::Twist twist{math::Vec3(0.05, 0, 0), math::Vec3(0, 0, 0.1)};
   for (int k = 1; k <= 10; ++k) {
@@ -53,9 +53,9 @@ TEST(PaperController, SpeedlEveryCycleAndAMovelEveryNCycles) {
 }
 
 TEST(PaperController, WaitsForTheCorrectionToArrive) {
-  ControllerConfig config;
+  PaperControllerConfig config;
   config.correction_every_cycles = 3;
-  auto controller = make_controller(ControllerKind::paper, config, {}, ur10());
+  auto controller = std::make_unique<PaperController>(config);
   const math::Pose home = ur10().forward(kHomeQ);
   math::Pose target = home;
   target.position_m.x() += 0.002;  // the arm has drifted 2 mm from where it should be
@@ -76,9 +76,9 @@ TEST(PaperController, WaitsForTheCorrectionToArrive) {
 }
 
 TEST(PaperController, SpeedlOnlyNeverCorrects) {
-  ControllerConfig config;
+  PaperControllerConfig config;
   config.correction_every_cycles = 2;
-  auto controller = make_controller(ControllerKind::paper_speedl_only, config, {}, ur10());
+  auto controller = std::make_unique<PaperSpeedlOnlyController>(config);
   for (int k = 1; k <= 20; ++k) {
     const ControlOutput out = controller->step(input_at(ur10().forward(kHomeQ), {}, k * kDt));
     ASSERT_TRUE(out.command);
@@ -87,11 +87,11 @@ TEST(PaperController, SpeedlOnlyNeverCorrects) {
 }
 
 TEST(FeedbackController, FeedforwardPlusProportionalFeedback) {
-  ControllerConfig config;
+  FeedbackControllerConfig config;
   config.acceleration_mps2 = 1000.0;  // no rate limit in this test
   config.angular_acceleration_radps2 = 1000.0;
   MotionLimits limits;
-  auto controller = make_controller(ControllerKind::feedback, config, limits, ur10());
+  auto controller = std::make_unique<FeedbackController>(config, limits);
   const math::Pose home = ur10().forward(kHomeQ);
   math::Pose target = home;
   target.position_m += math::Vec3(0.001, -0.002, 0.0);
@@ -112,9 +112,9 @@ TEST(FeedbackController, FeedforwardPlusProportionalFeedback) {
 }
 
 TEST(FeedbackController, CommandChangesByAtMostTheAccelerationLimit) {
-  ControllerConfig config;
+  FeedbackControllerConfig config;
   MotionLimits limits;
-  auto controller = make_controller(ControllerKind::feedback, config, limits, ur10());
+  auto controller = std::make_unique<FeedbackController>(config, limits);
   math::Pose target = ur10().forward(kHomeQ);
   target.position_m.x() += 0.1;  // a large error: feedback alone would ask for 0.6 m/s
   double previous = 0.0;
@@ -129,13 +129,13 @@ TEST(FeedbackController, CommandChangesByAtMostTheAccelerationLimit) {
 }
 
 TEST(FeedbackController, AtTheTargetAndAtRestItCommandsZero) {
-  auto controller = make_controller(ControllerKind::feedback, {}, {}, ur10());
+  auto controller = std::make_unique<FeedbackController>(FeedbackControllerConfig{}, MotionLimits{});
   const ControlOutput out = controller->step(input_at(ur10().forward(kHomeQ), {}, kDt));
   for (const double v : out.command->target) EXPECT_NEAR(v, 0.0, 1e-12);
 }
 
 TEST(ServoController, ServojToTheNearestIkSolution) {
-  auto controller = make_controller(ControllerKind::servo, {}, {}, ur10());
+  auto controller = std::make_unique<ServoController>(ServoControllerConfig{}, ur10());
   math::JointVector q_goal = kHomeQ;
   q_goal[0] += 0.01;
   q_goal[4] -= 0.02;
@@ -150,11 +150,11 @@ TEST(ServoController, ServojToTheNearestIkSolution) {
 TEST(ServoController, SetPointLeadsAMovingTargetByTheTrackerLag) {
   const math::Pose target = ur10().forward(kHomeQ);
   const math::Twist twist{math::Vec3{0.1, 0.0, 0.0}, math::Vec3::Zero()};
-  ControllerConfig config;
+  ServoControllerConfig config;
   const double lag = config.servo_lookahead_s + 2.0 / std::sqrt(config.servo_gain);
   for (const bool lead : {true, false}) {
     config.servo_lead_lag = lead;
-    auto controller = make_controller(ControllerKind::servo, config, {}, ur10());
+    auto controller = std::make_unique<ServoController>(config, ur10());
     const ControlOutput out = controller->step(input_at(target, twist, kDt));
     ASSERT_TRUE(out.command);
     math::JointVector q{};
@@ -167,10 +167,10 @@ TEST(ServoController, SetPointLeadsAMovingTargetByTheTrackerLag) {
 }
 
 TEST(JointController, SpeedjGivesTheTargetTwistAndMovejCorrects) {
-  ControllerConfig config;
+  JointControllerConfig config;
   config.correction_every_cycles = 2;
   config.wait_for_correction = false;
-  auto controller = make_controller(ControllerKind::joint, config, {}, ur10());
+  auto controller = std::make_unique<JointController>(config, ur10());
   const math::Twist twist{math::Vec3(0.03, -0.01, 0.02), math::Vec3(0.0, 0.1, 0.0)};
   ControlOutput out = controller->step(input_at(ur10().forward(kHomeQ), twist, kDt));
   ASSERT_EQ(out.command->kind, ur::CommandKind::speedj);
@@ -189,6 +189,14 @@ TEST(ControllerNames, ParseAndPrint) {
     EXPECT_EQ(to_string(*kind), name);
   }
   EXPECT_FALSE(parse_controller("pid"));
+}
+
+TEST(ControllerNames, MakeControllerBuildsTheNamedClass) {
+  for (const ControllerName& entry : kControllerNames) {
+    const auto controller = make_controller(entry.kind, {}, {}, ur10());
+    ASSERT_TRUE(controller) << entry.name;
+    EXPECT_EQ(controller->name(), entry.name);
+  }
 }
 
 }  // namespace

@@ -47,8 +47,8 @@ TEST(SessionConfig, ServoParametersOutsideTheManualsRangesAreRefused) {
             "take.yaml:2: control.servo_gain: must be between 100 and 2000, got 1e308");
   EXPECT_EQ(error_of("control:\n  servo_gain: 99\n").find("take.yaml:2: control.servo_gain:"), 0U);
   const SessionConfig edges = parse_session_config("control:\n  servo_lookahead: 0.03\n  servo_gain: 2000\n", "x");
-  EXPECT_EQ(edges.teleop.controller_config.servo_lookahead_s, 0.03);
-  EXPECT_EQ(edges.teleop.controller_config.servo_gain, 2000.0);
+  EXPECT_EQ(edges.teleop.controller_config.servo.servo_lookahead_s, 0.03);
+  EXPECT_EQ(edges.teleop.controller_config.servo.servo_gain, 2000.0);
 }
 
 TEST(SessionConfig, AKeyGivenTwiceIsRefusedNamingBothLines) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <stdexcept>
 
 namespace urteleop::teleop {
 namespace {
@@ -164,6 +166,50 @@ TEST_F(TeleoperatorFixture, RecordCarriesErrorsAndTiming) {
   // The hand moved 2 mm; the recording link's arm did not move.
   EXPECT_NEAR(r.record.position_error_m, 0.0020, 0.0002);
   EXPECT_EQ(r.record.command_kind, static_cast<std::uint8_t>(ur::CommandKind::speedl));
+}
+
+// A third party's controller: the Teleoperator runs it behind the supervisor and the guard.
+class ConstantSpeedl final : public Controller {
+ public:
+  std::string_view name() const override { return "constant-speedl"; }
+  void reset() override { ++resets; }
+  ControlOutput step(const ControlInput&) override {
+    ++steps;
+    ControlOutput out;
+    out.command = ur::Command::speedl({0.01, 0, 0, 0, 0, 0}, 1.0, 0.016);
+    return out;
+  }
+  int steps{0};
+  int resets{0};
+};
+
+TEST_F(TeleoperatorFixture, RunsACustomControllerBehindTheSupervisor) {
+  auto owned = std::make_unique<ConstantSpeedl>();
+  ConstantSpeedl* custom = owned.get();
+  Teleoperator teleop(link, ur10(), config, std::move(owned));
+  EXPECT_EQ(teleop.controller().name(), "constant-speedl");
+  run(teleop, 5);
+  EXPECT_EQ(custom->steps, 5);
+  ASSERT_EQ(link.sent.size(), 5U);
+  for (const ur::Command& c : link.sent) EXPECT_EQ(c.kind, ur::CommandKind::speedl);
+  link.fresh = false;  // the robot state stops arriving: the controller is not asked, the arm stops
+  const CycleResult r = run(teleop, 3);
+  EXPECT_EQ(r.state, SupervisorState::robot_stale);
+  EXPECT_EQ(custom->steps, 5);
+  EXPECT_GE(custom->resets, 1);
+  EXPECT_TRUE(is_stop(link.sent.back()));
+}
+
+TEST_F(TeleoperatorFixture, TheConvenienceConstructorMakesTheConfiguredController) {
+  for (const ControllerName& entry : kControllerNames) {
+    config.controller = entry.kind;
+    const Teleoperator teleop(link, ur10(), config);
+    EXPECT_EQ(teleop.controller().name(), entry.name);
+  }
+}
+
+TEST_F(TeleoperatorFixture, ANullControllerIsRefused) {
+  EXPECT_THROW(Teleoperator(link, ur10(), config, nullptr), std::invalid_argument);
 }
 
 }  // namespace

@@ -7,7 +7,7 @@
 #include "urteleop/device/scripted.hpp"
 #include "urteleop/kinematics/model.hpp"
 #include "urteleop/sim/controller_model.hpp"
-#include "urteleop/teleop/controller.hpp"
+#include "urteleop/teleop/controllers.hpp"
 
 #include <array>
 #include <cstdint>
