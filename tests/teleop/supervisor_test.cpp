@@ -154,16 +154,22 @@ TEST(SupervisorProperty, RunsWhenEverythingIsTrustworthyAndNoFaultIsLatched) {
 
 TEST(SupervisorProperty, AStopIsRequestedWheneverTheArmMayMoveAndTheCycleDoesNotRun) {
   const std::size_t n = for_every_step([](const Step& s) {
-    if (s.decision.send_stop) ASSERT_TRUE(s.before.moving) << describe(s.before, s.in);
+    if (s.decision.send_stop) {
+      ASSERT_TRUE(s.before.moving) << describe(s.before, s.in);
+    }
     if (s.decision.state == SupervisorState::robot_not_ready && s.decision.action == SupervisorAction::halt) {
       // The controller has stopped the arm itself and refuses scripts: nothing to send.
       ASSERT_FALSE(s.decision.send_stop) << describe(s.before, s.in);
       ASSERT_FALSE(s.after.moving) << describe(s.before, s.in);
       return;
     }
-    if (!runs(s.decision) && s.before.moving) ASSERT_TRUE(s.decision.send_stop) << describe(s.before, s.in);
+    if (!runs(s.decision) && s.before.moving) {
+      ASSERT_TRUE(s.decision.send_stop) << describe(s.before, s.in);
+    }
     // The supervisor only forgets motion when the robot stopped it (stop_sent() does otherwise).
-    if (s.before.moving) ASSERT_TRUE(s.after.moving) << describe(s.before, s.in);
+    if (s.before.moving) {
+      ASSERT_TRUE(s.after.moving) << describe(s.before, s.in);
+    }
   });
   EXPECT_EQ(n, kEverySteps);
 }
