@@ -9,32 +9,33 @@ namespace {
 struct CommandInfo {
   DashboardCommand command;
   std::string_view text;
+  std::string_view success;  // the reply when an action is carried out (load: its prefix)
 };
 
 constexpr std::array<CommandInfo, 23> kCommands{{
-    {DashboardCommand::robotmode, "robotmode"},
-    {DashboardCommand::safetystatus, "safetystatus"},
-    {DashboardCommand::safetymode, "safetymode"},
-    {DashboardCommand::program_state, "programState"},
-    {DashboardCommand::running, "running"},
-    {DashboardCommand::power_on, "power on"},
-    {DashboardCommand::power_off, "power off"},
-    {DashboardCommand::brake_release, "brake release"},
-    {DashboardCommand::play, "play"},
-    {DashboardCommand::stop, "stop"},
-    {DashboardCommand::pause, "pause"},
-    {DashboardCommand::unlock_protective_stop, "unlock protective stop"},
-    {DashboardCommand::close_safety_popup, "close safety popup"},
-    {DashboardCommand::close_popup, "close popup"},
-    {DashboardCommand::restart_safety, "restart safety"},
-    {DashboardCommand::polyscope_version, "PolyscopeVersion"},
-    {DashboardCommand::is_in_remote_control, "is in remote control"},
-    {DashboardCommand::get_loaded_program, "get loaded program"},
-    {DashboardCommand::load, "load"},
-    {DashboardCommand::get_robot_model, "get robot model"},
-    {DashboardCommand::get_serial_number, "get serial number"},
-    {DashboardCommand::quit, "quit"},
-    {DashboardCommand::shutdown, "shutdown"},
+    {DashboardCommand::robotmode, "robotmode", ""},
+    {DashboardCommand::safetystatus, "safetystatus", ""},
+    {DashboardCommand::safetymode, "safetymode", ""},
+    {DashboardCommand::program_state, "programState", ""},
+    {DashboardCommand::running, "running", ""},
+    {DashboardCommand::power_on, "power on", "Powering on"},
+    {DashboardCommand::power_off, "power off", "Powering off"},
+    {DashboardCommand::brake_release, "brake release", "Brake releasing"},
+    {DashboardCommand::play, "play", "Starting program"},
+    {DashboardCommand::stop, "stop", "Stopped"},
+    {DashboardCommand::pause, "pause", "Pausing program"},
+    {DashboardCommand::unlock_protective_stop, "unlock protective stop", "Protective stop releasing"},
+    {DashboardCommand::close_safety_popup, "close safety popup", "closing safety popup"},
+    {DashboardCommand::close_popup, "close popup", "closing popup"},
+    {DashboardCommand::restart_safety, "restart safety", "Restarting safety"},
+    {DashboardCommand::polyscope_version, "PolyscopeVersion", ""},
+    {DashboardCommand::is_in_remote_control, "is in remote control", ""},
+    {DashboardCommand::get_loaded_program, "get loaded program", ""},
+    {DashboardCommand::load, "load", "Loading program: "},
+    {DashboardCommand::get_robot_model, "get robot model", ""},
+    {DashboardCommand::get_serial_number, "get serial number", ""},
+    {DashboardCommand::quit, "quit", "Disconnected"},
+    {DashboardCommand::shutdown, "shutdown", "Shutting down"},
 }};
 
 char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
@@ -96,6 +97,30 @@ std::string_view request_text(DashboardCommand command) {
 }
 
 bool takes_argument(DashboardCommand command) { return command == DashboardCommand::load; }
+
+std::string_view success_reply(DashboardCommand command) {
+  for (const CommandInfo& c : kCommands) {
+    if (c.command == command) return c.success;
+  }
+  return "";
+}
+
+bool is_success_reply(DashboardCommand command, std::string_view line) {
+  const std::string_view success = success_reply(command);
+  if (success.empty()) return false;
+  line = trim(line);
+  if (takes_argument(command)) {
+    const std::string_view label = trim(success);  // "Loading program:", the file follows
+    return line.size() >= label.size() && iequals(line.substr(0, label.size()), label);
+  }
+  return iequals(line, success);
+}
+
+bool is_not_understood_reply(std::string_view line) {
+  constexpr std::string_view kPrefix = "could not understand";
+  line = trim(line);
+  return line.size() >= kPrefix.size() && iequals(line.substr(0, kPrefix.size()), kPrefix);
+}
 
 std::optional<std::size_t> format_request(DashboardCommand command, std::string_view argument,
                                           std::span<char> out) {
@@ -192,6 +217,52 @@ Result<bool> parse_bool_reply(std::string_view line) {
   if (iequals(value, "true")) return true;
   if (iequals(value, "false")) return false;
   return WireError{"neither true nor false", at};
+}
+
+Result<PolyscopeVersionReply> parse_polyscope_version_reply(std::string_view line) {
+  constexpr std::string_view kLabel = "URSoftware";
+  const std::size_t lead = std::min(line.size(), line.find_first_not_of(" \t"));  // offsets: into `line`
+  line = trim(line);
+  if (line.size() <= kLabel.size() || !iequals(line.substr(0, kLabel.size()), kLabel) ||
+      line[kLabel.size()] != ' ') {
+    return WireError{"not a PolyscopeVersion reply (URSoftware X.Y.Z.B)", lead};
+  }
+  std::size_t at = kLabel.size();
+  while (at < line.size() && line[at] == ' ') ++at;
+  std::array<int, 4> parts{};
+  std::size_t count = 0;
+  while (count < parts.size()) {
+    const std::size_t begin = at;
+    long value = 0;
+    while (at < line.size() && line[at] >= '0' && line[at] <= '9' && at - begin < 9) {
+      value = value * 10 + (line[at] - '0');
+      ++at;
+    }
+    if (at == begin) return WireError{"version number expected", lead + at};
+    parts[count++] = static_cast<int>(value);
+    if (at < line.size() && line[at] == '.') {
+      ++at;
+      continue;
+    }
+    break;
+  }
+  if (count < 3) return WireError{"version needs at least major.minor.bugfix", lead + at};
+  PolyscopeVersionReply reply{parts[0], parts[1], parts[2], parts[3], {}};
+  std::string_view rest = trim(line.substr(at));
+  if (!rest.empty() && rest.front() != '(') return WireError{"unexpected text after the version", lead + at};
+  if (rest.size() >= 2 && rest.front() == '(' && rest.back() == ')') {
+    reply.build_date = trim(rest.substr(1, rest.size() - 2));
+  } else if (!rest.empty()) {
+    return WireError{"build date not closed by ')'", lead + at};
+  }
+  return reply;
+}
+
+Result<std::optional<std::string_view>> parse_loaded_program_reply(std::string_view line) {
+  if (iequals(trim(line), "No program loaded")) return std::optional<std::string_view>{};
+  const auto value = labelled_value(line, "Loaded program");
+  if (!value) return WireError{"not a loaded-program reply", 0};
+  return std::optional<std::string_view>{value->first};
 }
 
 std::optional<std::size_t> format_robotmode_reply(RobotMode mode, std::span<char> out) {

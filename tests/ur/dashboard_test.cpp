@@ -114,5 +114,54 @@ TEST(Dashboard, LineFramerHandlesSplitAndJoinedText) {
   EXPECT_EQ(out.error.offset, 0U);
 }
 
+TEST(Dashboard, ActionRepliesAreToldFromRefusals) {
+  EXPECT_EQ(success_reply(DashboardCommand::power_on), "Powering on");
+  EXPECT_EQ(success_reply(DashboardCommand::robotmode), "");
+  EXPECT_TRUE(is_success_reply(DashboardCommand::power_on, "Powering on"));
+  EXPECT_TRUE(is_success_reply(DashboardCommand::brake_release, "Brake releasing\r\n"));
+  EXPECT_TRUE(is_success_reply(DashboardCommand::play, "Starting program"));
+  EXPECT_FALSE(is_success_reply(DashboardCommand::play, "Failed to execute: play"));
+  EXPECT_TRUE(is_success_reply(DashboardCommand::unlock_protective_stop, "Protective stop releasing"));
+  EXPECT_FALSE(is_success_reply(DashboardCommand::unlock_protective_stop,
+                                "Cannot unlock protective stop until 5s after occurrence."));
+  EXPECT_TRUE(is_success_reply(DashboardCommand::close_safety_popup, "closing safety popup"));
+  EXPECT_TRUE(is_success_reply(DashboardCommand::load, "Loading program: /programs/a.urp"));
+  EXPECT_FALSE(is_success_reply(DashboardCommand::load, "File not found: /programs/a.urp"));
+  EXPECT_TRUE(is_success_reply(DashboardCommand::quit, "Disconnected"));
+  EXPECT_FALSE(is_success_reply(DashboardCommand::robotmode, "Robotmode: RUNNING"));
+  EXPECT_TRUE(is_not_understood_reply("could not understand: 'fly'"));
+  EXPECT_FALSE(is_not_understood_reply("Robotmode: RUNNING"));
+}
+
+TEST(Dashboard, PolyscopeVersionRepliesParse) {
+  auto v = parse_polyscope_version_reply("URSoftware 3.15.7.106331 (12-01-2021, 09:21:49)");
+  ASSERT_TRUE(v.ok()) << v.error().what;
+  EXPECT_EQ(v->major, 3);
+  EXPECT_EQ(v->minor, 15);
+  EXPECT_EQ(v->bugfix, 7);
+  EXPECT_EQ(v->build, 106331);
+  EXPECT_EQ(v->build_date, "12-01-2021, 09:21:49");
+  v = parse_polyscope_version_reply("URSoftware 5.9.4\r");
+  ASSERT_TRUE(v.ok()) << v.error().what;
+  EXPECT_EQ(v->major, 5);
+  EXPECT_EQ(v->build, 0);
+  EXPECT_TRUE(v->build_date.empty());
+  EXPECT_FALSE(parse_polyscope_version_reply("Robotmode: RUNNING").ok());
+  EXPECT_FALSE(parse_polyscope_version_reply("URSoftware 5.9").ok());
+  EXPECT_FALSE(parse_polyscope_version_reply("URSoftware x.9.4").ok());
+  EXPECT_FALSE(parse_polyscope_version_reply("URSoftware 5.9.4 (open").ok());
+  EXPECT_EQ(parse_polyscope_version_reply("URSoftware 5.9.x").error().offset, 15U);  // the x
+}
+
+TEST(Dashboard, LoadedProgramRepliesParse) {
+  auto p = parse_loaded_program_reply("Loaded program: /programs/a.urp");
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->value_or(""), "/programs/a.urp");
+  p = parse_loaded_program_reply("No program loaded");
+  ASSERT_TRUE(p.ok());
+  EXPECT_FALSE(p->has_value());
+  EXPECT_FALSE(parse_loaded_program_reply("STOPPED").ok());
+}
+
 }  // namespace
 }  // namespace urteleop::ur

@@ -56,6 +56,15 @@ struct DashboardRequest {
 /// Writes "text[ argument]\n"; nullopt when it does not fit or the argument contains a newline.
 std::optional<std::size_t> format_request(DashboardCommand command, std::string_view argument,
                                           std::span<char> out);
+/// What a controller answers when it carries out an action ("Powering on", "Starting program";
+/// for load the prefix "Loading program: ", the file follows); empty for queries.
+std::string_view success_reply(DashboardCommand command);
+/// Whether `line` is the controller carrying out `command` (anything else, "Failed to execute:
+/// play", "File not found: x.urp", is a refusal). False for queries.
+bool is_success_reply(DashboardCommand command, std::string_view line);
+/// "could not understand: '...'": the controller does not know the request (an older version).
+bool is_not_understood_reply(std::string_view line);
+
 /// Parses one request line (newline and surrounding spaces already stripped or not: both
 /// accepted). Command words compare case-insensitively, as controllers accept them.
 DashboardRequest parse_request(std::string_view line);
@@ -82,6 +91,19 @@ struct ProgramStateReply {
 Result<ProgramStateReply> parse_program_state_reply(std::string_view line);
 /// "true" / "false", also after a label ("Program running: true").
 Result<bool> parse_bool_reply(std::string_view line);
+
+/// "URSoftware 3.15.7.106331 (12-01-2021, 09:21:49)"; the build number and the date may be
+/// missing (0, empty).
+struct PolyscopeVersionReply {
+  int major{0};
+  int minor{0};
+  int bugfix{0};
+  int build{0};
+  std::string_view build_date{};
+};
+Result<PolyscopeVersionReply> parse_polyscope_version_reply(std::string_view line);
+/// "Loaded program: /programs/a.urp" → "/programs/a.urp"; "No program loaded" → nullopt.
+Result<std::optional<std::string_view>> parse_loaded_program_reply(std::string_view line);
 
 /// Server side: "Robotmode: RUNNING", "Safetystatus: NORMAL" (or "Safetymode: " for CB3),
 /// "PLAYING prog.urp", each with '\n'. nullopt when it does not fit.
