@@ -46,7 +46,8 @@ VirtualRunResult run_virtual(const device::SampleSource& operator_source, const 
   sim::InProcessLink link(controller, layout_for(config.robot.series));
   const kinematics::Kinematics kinematics(kinematics::model(config.robot.model), config.robot.tcp_offset);
   CorruptingLink corrupting(link, config.faults.corrupt_tcp_x_m);
-  teleop::Teleoperator teleop(corrupting, kinematics, config.teleop);
+  teleop::Teleoperator teleop(corrupting, kinematics, config.teleop,
+                              config.make_controller ? config.make_controller(kinematics) : nullptr);
   telemetry::RunStatistics statistics(config.teleop.period_s);
 
   // Integer nanoseconds, so that the controller's and the control loop's ticks meet exactly.

@@ -3,6 +3,7 @@
 #include "urteleop/math/lie.hpp"
 
 #include <cmath>
+#include <utility>
 
 namespace urteleop::teleop {
 
@@ -43,11 +44,17 @@ std::array<double, 6> to_array(const math::Twist& t) {
 
 Teleoperator::Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& kinematics,
                            const TeleoperatorConfig& config)
+    : Teleoperator(link, kinematics, config, nullptr) {}
+
+Teleoperator::Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& kinematics,
+                           const TeleoperatorConfig& config, std::unique_ptr<Controller> controller)
     : link_(&link),
       kinematics_(&kinematics),
       config_(config),
       mapping_(config.mapping, kinematics),
-      controller_(make_controller(config.controller, config.controller_config, config.mapping.limits, kinematics)),
+      controller_(controller ? std::move(controller)
+                             : make_controller(config.controller, config.controller_config,
+                                               config.mapping.limits, kinematics)),
       guard_(kinematics, config.mapping.limits),
       state_check_(kinematics, config.state_check) {}
 

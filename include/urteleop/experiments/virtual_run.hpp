@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 namespace urteleop::experiments {
@@ -34,6 +35,9 @@ struct VirtualRunConfig {
   teleop::TeleoperatorConfig teleop{};      // period, mapping, controller
   double duration_s{10.0};                  // control time; the operator source decides its motion
   VirtualFaults faults{};
+  /// Makes the Teleoperator's controller (a custom one); empty: the built-in one that
+  /// teleop.controller names.
+  std::function<std::unique_ptr<teleop::Controller>(const kinematics::Kinematics&)> make_controller{};
   /// Called after every control cycle (progress bars, custom probes). May be empty.
   std::function<void(const teleop::CycleResult&)> on_cycle{};
 };

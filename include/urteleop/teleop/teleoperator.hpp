@@ -63,6 +63,10 @@ struct CycleResult {
 class Teleoperator {
  public:
   Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& kinematics, const TeleoperatorConfig& config);
+  /// With a controller of the caller's (config.controller is then not used); nullptr: the
+  /// built-in one config.controller names.
+  Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& kinematics, const TeleoperatorConfig& config,
+               std::unique_ptr<Controller> controller);
 
   const TeleoperatorConfig& config() const { return config_; }
   SupervisorState state() const { return state_; }
