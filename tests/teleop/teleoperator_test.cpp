@@ -52,6 +52,28 @@ TEST_F(TeleoperatorFixture, EngagedCyclesStreamSpeedl) {
   EXPECT_GT(r.record.target_pose[0], link.state.tcp_pose[0]);
 }
 
+TEST_F(TeleoperatorFixture, AnInjectedControllerIsTheOneThatSteps) {
+  struct Counting final : Controller {
+    explicit Counting(int& steps) : steps_(&steps) {}
+    ControllerKind kind() const override { return ControllerKind::feedback; }
+    void reset() override {}
+    ControlOutput step(const ControlInput& in) override {
+      ++*steps_;
+      ControlOutput out;
+      out.command = ur::Command::speedj({0.01, 0, 0, 0, 0, 0}, 1.0, 2 * in.period_s);
+      return out;
+    }
+    int* steps_;
+  };
+  int steps = 0;
+  Teleoperator teleop(link, ur10(), config, std::make_unique<Counting>(steps));  // config says feedback
+  const CycleResult r = run(teleop, 10);
+  EXPECT_EQ(r.state, SupervisorState::teleoperating);
+  EXPECT_EQ(steps, 10);
+  ASSERT_EQ(link.sent.size(), 10U);
+  for (const ur::Command& c : link.sent) EXPECT_EQ(c.kind, ur::CommandKind::speedj);
+}
+
 TEST_F(TeleoperatorFixture, NoRobotStateMeansNothingIsSent) {
   link.state.sequence = 0;
   Teleoperator teleop(link, ur10(), config);
