@@ -66,7 +66,7 @@ nlohmann::json metrics_json(const experiments::TrackingMetrics& m) {
 
 nlohmann::json results_json(const experiments::PaperResults& r, const experiments::ReportOutput& out) {
   nlohmann::json j;
-  j["series"] = r.options.series == sim::ControllerSeries::e_series ? "e" : "cb3";
+  j["series"] = ur::profile_of(r.options.series).key;
   j["model"] = std::string(kinematics::model(r.options.model).name);
   j["seed"] = r.options.seed;
   j["filter_hz"] = r.options.filter_cutoff_hz;
@@ -157,8 +157,8 @@ Runner setup_experiment(CLI::App& top) {
     if (!model) throw UsageError("--model: unknown model '" + o->model + "' (ur3, ur5, ur10, ur3e, ur5e, ur10e, ur16e)");
     options.model = *model;
     // An e-Series arm comes with an e-Series controller unless --series says otherwise.
-    options.series = kinematics::model(*model).e_series ? sim::ControllerSeries::e_series : sim::ControllerSeries::cb3;
-    if (!o->series.empty()) options.series = o->series == "e" ? sim::ControllerSeries::e_series : sim::ControllerSeries::cb3;
+    options.series = ur::series_for(kinematics::model(*model).e_series);
+    if (!o->series.empty()) options.series = ur::parse_series(o->series).value_or(ur::ControllerSeries::cb3);
     options.seed = o->seed;
     options.filter_cutoff_hz = o->filter_hz;
 

@@ -79,11 +79,10 @@ sim::ServerConfig build_config(const SimOptions& o) {
     if (!id) throw UsageError("--model: unknown model '" + o.model + "' (ur3, ur5, ur10, ur3e, ur5e, ur10e, ur16e)");
     config.controller.model = *id;
     // An e-Series arm comes with an e-Series controller unless --series says otherwise.
-    config.controller.series =
-        kinematics::model(*id).e_series ? sim::ControllerSeries::e_series : sim::ControllerSeries::cb3;
+    config.controller.series = ur::series_for(kinematics::model(*id).e_series);
   }
   if (given(o, "--series")) {
-    config.controller.series = o.series == "e" ? sim::ControllerSeries::e_series : sim::ControllerSeries::cb3;
+    config.controller.series = ur::parse_series(o.series).value_or(ur::ControllerSeries::cb3);
   }
   if (given(o, "--host")) {
     config.host = o.host;

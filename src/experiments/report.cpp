@@ -31,7 +31,7 @@ std::string format(const char* pattern, ...) {
 }
 
 std::string series_name(sim::ControllerSeries series) {
-  return series == sim::ControllerSeries::e_series ? "e-Series" : "CB3";
+  return std::string(ur::profile_of(series).name);
 }
 
 std::string model_name(kinematics::ModelId id) {

@@ -15,10 +15,6 @@ bool crossed(double at_s, double previous_s, double now_s) {
   return at_s >= 0.0 && previous_s < at_s && at_s <= now_s;
 }
 
-ur::RealtimeLayout layout_for(sim::ControllerSeries series) {
-  return series == sim::ControllerSeries::e_series ? ur::RealtimeLayout::v5_9 : ur::RealtimeLayout::v3_5;
-}
-
 // Between the cycle and the simulator: reports a corrupted TCP x while `corrupt` is set.
 class CorruptingLink final : public ur::RobotLink {
  public:
@@ -43,7 +39,7 @@ VirtualRunResult run_virtual(const device::SampleSource& operator_source, const 
     throw std::invalid_argument("run_virtual: period and duration must be positive");
   }
   sim::Controller controller(config.robot);
-  sim::InProcessLink link(controller, layout_for(config.robot.series));
+  sim::InProcessLink link(controller, ur::profile_of(config.robot.series).realtime_layout);
   const kinematics::Kinematics kinematics(kinematics::model(config.robot.model), config.robot.tcp_offset);
   CorruptingLink corrupting(link, config.faults.corrupt_tcp_x_m);
   teleop::Teleoperator teleop(corrupting, kinematics, config.teleop);

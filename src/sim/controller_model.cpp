@@ -32,11 +32,6 @@ std::array<double, 6> tcp_twist(const kinematics::Kinematics& kin, const JointVe
 
 }  // namespace
 
-SeriesTiming series_timing(ControllerSeries series) {
-  if (series == ControllerSeries::e_series) return {0.002, 5, 9, 1116};
-  return {0.008, 3, 5, 1108};
-}
-
 std::string_view describe(ModelEventKind kind) {
   switch (kind) {
     case ModelEventKind::protective_stop: return "protective stop";

@@ -75,11 +75,6 @@ std::string model_label(std::string_view model_name) {
 
 }  // namespace
 
-SoftwareVersion simulated_software(ControllerSeries series) {
-  if (series == ControllerSeries::e_series) return {5, 9, 4, 1031232, "20-01-2021, 10:20:30"};
-  return {};
-}
-
 DashboardReply answer_dashboard(std::string_view line, const DashboardView& view) {
   using ur::DashboardCommand;
   const std::string_view request = trim(line);
@@ -87,7 +82,7 @@ DashboardReply answer_dashboard(std::string_view line, const DashboardView& view
   const ur::DashboardRequest parsed = ur::parse_request(command);
   const bool running_program = view.program_state == ProgramState::running ||
                                view.program_state == ProgramState::pausing;
-  const bool e_series = view.series == ControllerSeries::e_series;
+  const bool capitalised = ur::profile_of(view.series).dashboard_capitalises_booleans;
   std::array<char, 128> buffer{};
   auto formatted = [&](std::optional<std::size_t> n) {
     return DashboardReply{std::string(buffer.data(), n.value_or(0)), DashboardAction::none, false};
@@ -108,7 +103,7 @@ DashboardReply answer_dashboard(std::string_view line, const DashboardView& view
     case DashboardCommand::running:
       // CB3 capitalises the boolean, e-Series does not.
       return reply(std::string("Program running: ") +
-                   (e_series ? (running_program ? "true" : "false") : (running_program ? "True" : "False")));
+                   (capitalised ? (running_program ? "True" : "False") : (running_program ? "true" : "false")));
     case DashboardCommand::power_on: return reply("Powering on", DashboardAction::power_on);
     case DashboardCommand::power_off: return reply("Powering off", DashboardAction::power_off);
     case DashboardCommand::brake_release: return reply("Brake releasing", DashboardAction::brake_release);

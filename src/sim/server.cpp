@@ -393,9 +393,7 @@ struct SimServer::Impl final : detail::ServerCore {
     cache.robot_state.clear();
     cache.first_robot_state.clear();
     cache.robot_state_due = snapshot.state.cycle % robot_state_every_ == 0;
-    const ur::RealtimeLayout layout = config_.controller.series == ControllerSeries::e_series
-                                          ? ur::RealtimeLayout::v5_9
-                                          : ur::RealtimeLayout::v3_5;
+    const ur::RealtimeLayout layout = timing_.realtime_layout;
     const auto written = ur::encode_realtime(detail::realtime_state_of(snapshot.state), layout, cache.realtime);
     cache.realtime_size = written.ok() ? *written : 0;
     for (auto& list : sessions_) {

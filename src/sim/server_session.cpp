@@ -319,7 +319,7 @@ ur::RealtimeState realtime_state_of(const ControllerState& s) {
   r.controller_timer = s.time_s;
   r.robot_mode = s.robot_mode;
   for (std::size_t i = 0; i < 6; ++i) {
-    r.joint_modes[i] = static_cast<ur::JointMode>(static_cast<int>(s.joint_modes[i]));
+    r.joint_modes[i] = s.joint_modes[i];
   }
   r.safety_mode = s.safety_mode;
   r.tool_accelerometer = s.tool_accelerometer_mps2;
@@ -330,7 +330,7 @@ ur::RealtimeState realtime_state_of(const ControllerState& s) {
   r.i_robot_A = s.robot_current_A;
   r.v_actual_V = s.joint_voltage_V;
   r.digital_outputs = s.digital_outputs;
-  r.program_state = static_cast<ur::ProgramState>(static_cast<int>(s.program_state));
+  r.program_state = s.program_state;
   r.elbow_position_m = s.elbow_position_m;
   r.elbow_velocity_mps = s.elbow_velocity_mps;
   r.safety_status = static_cast<double>(static_cast<int>(s.safety_status));
@@ -424,11 +424,11 @@ std::vector<std::uint8_t> encode_robot_state_of(const Snapshot& snapshot, const 
     cfg.dh_a = model.dh.a_m;
     cfg.dh_d = model.dh.d_m;
     cfg.dh_alpha = model.dh.alpha_rad;
-    const bool e_series = config.series == ControllerSeries::e_series;
-    cfg.masterboard_version = e_series ? 6 : 3;
-    cfg.controller_box_type = e_series ? 4 : 3;
+    const ur::SeriesProfile& series = ur::profile_of(config.series);
+    cfg.masterboard_version = series.masterboard_version;
+    cfg.controller_box_type = series.controller_box_type;
     cfg.robot_type = robot_type_of(config.model);
-    cfg.robot_subtype = e_series ? 3 : 2;
+    cfg.robot_subtype = series.robot_subtype;
   }
 
   std::vector<std::uint8_t> bytes(2048);

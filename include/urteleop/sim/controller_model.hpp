@@ -12,6 +12,7 @@
 #include "urteleop/sim/motion.hpp"
 #include "urteleop/sim/script_host.hpp"
 #include "urteleop/ur/realtime.hpp"
+#include "urteleop/ur/series.hpp"
 
 #include <array>
 #include <cstddef>
@@ -22,26 +23,17 @@
 
 namespace urteleop::sim {
 
-enum class ControllerSeries : std::uint8_t { cb3, e_series };
+/// The controller series and its facts: the protocol layer's table (ur/series.hpp).
+using ControllerSeries = ur::ControllerSeries;
+using SeriesTiming = ur::SeriesProfile;
+inline const SeriesTiming& series_timing(ControllerSeries series) { return ur::profile_of(series); }
 
-/// Timing and realtime-interface layout of a controller series.
-struct SeriesTiming {
-  double cycle_s;                     // 0.008 CB3, 0.002 e-Series
-  int layout_major;                   // realtime packet layout version the series emits
-  int layout_minor;
-  std::size_t realtime_packet_bytes;  // 1108 (3.5+), 1116 (5.9)
-};
-SeriesTiming series_timing(ControllerSeries series);
-
-/// Robot and safety modes: the wire's, defined once in the protocol layer.
+/// Robot, safety and joint modes and the program state: the wire's, defined once in the
+/// protocol layer.
 using RobotMode = ur::RobotMode;
 using SafetyMode = ur::SafetyMode;
-
-/// Joint modes used by the model (wire numbers).
-enum class JointMode : std::int32_t { power_off = 239, running = 253, idle = 255 };
-
-/// Program state (community numbering of the realtime packet).
-enum class ProgramState : std::uint8_t { stopped = 1, running = 2, pausing = 3, paused = 4 };
+using JointMode = ur::JointMode;
+using ProgramState = ur::ProgramState;
 
 /// The choices URScript leaves open, in one place (docs/SIMULATOR.md, "Motion policy").
 struct MotionPolicy {

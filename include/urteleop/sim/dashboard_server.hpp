@@ -13,15 +13,9 @@
 namespace urteleop::sim {
 
 /// The simulated controller software, one place for the dashboard's PolyscopeVersion, the
-/// primary version message and RTDE's URControl version.
-struct SoftwareVersion {
-  int major{3};
-  int minor{15};
-  int bugfix{7};
-  int build{106331};
-  std::string_view build_date{"12-01-2021, 09:21:49"};
-};
-SoftwareVersion simulated_software(ControllerSeries series);
+/// primary version message and RTDE's URControl version: the series profile's.
+using SoftwareVersion = ur::SoftwareVersion;
+inline const SoftwareVersion& simulated_software(ControllerSeries series) { return ur::profile_of(series).software; }
 
 /// What the dashboard needs to know of the controller (taken from the latest published state).
 struct DashboardView {

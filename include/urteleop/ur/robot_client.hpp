@@ -8,6 +8,7 @@
 
 #include "urteleop/runtime/latest_box.hpp"
 #include "urteleop/ur/robot_link.hpp"
+#include "urteleop/ur/series.hpp"
 
 #include <array>
 #include <chrono>
@@ -30,13 +31,13 @@ struct RobotClientConfig {
   StateInterface state_interface{StateInterface::realtime};
   bool connect_script{true};           // false: state only (monitoring)
   double connect_timeout_s{2.0};
-  double controller_period_s{0.008};   // 0.008 CB3, 0.002 e-Series
+  double controller_period_s{profile_of(ControllerSeries::cb3).cycle_s};  // ur/series.hpp
   int stale_after_cycles{10};          // state older than this many controller periods is stale
   double stale_reconnect_s{2.0};       // no state for this long: drop and reconnect (0: never)
   double reconnect_initial_s{0.1};     // first backoff; doubles after each failed attempt
   double reconnect_max_s{2.0};
   bool reconnect{true};                // false: stay disconnected after the first loss
-  double rtde_frequency_hz{125.0};     // output recipe rate (RTDE protocol v2 only)
+  double rtde_frequency_hz{profile_of(ControllerSeries::cb3).rtde_frequency_hz};  // output recipe rate (RTDE v2 only)
   int rtde_protocol_version{2};        // asked first; version 1 is the fallback
 
   /// Throws std::invalid_argument naming the field for a bad value (non-finite, <= 0, ...).
