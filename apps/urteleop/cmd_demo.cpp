@@ -14,8 +14,8 @@ namespace {
 teleop::SessionConfig demo_defaults() {
   teleop::SessionConfig c;
   c.use_sim = true;
-  c.model = "ur10";
-  c.series = "cb3";
+  c.model = kinematics::ModelId::ur10;
+  c.series = ur::ControllerSeries::cb3;
   c.device = "scripted:random,seed=1,duration=20";
   c.teleop.controller = teleop::ControllerKind::feedback;
   c.teleop.period_s = 1.0 / 125.0;

@@ -55,9 +55,8 @@ const char* safety_mode_name(ur::SafetyMode m) {
 
 SessionReport run_session(const teleop::SessionConfig& config, const SessionOutput& output,
                           const std::atomic<bool>& stop_requested) {
-  const auto model_id = kinematics::parse_model(config.model);
-  if (!model_id) throw std::invalid_argument("unknown robot model '" + config.model + "'");
-  const bool e_series = config.series == "e";
+  const kinematics::RobotModel& model = kinematics::model(config.model);
+  const ur::SeriesProfile& series = ur::profile_of(config.series);
   const math::Pose tcp_offset = math::from_ur_pose(config.tcp_offset);
   SessionReport report;
   report.controller = std::string(teleop::to_string(config.teleop.controller));
@@ -78,16 +77,15 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
   client_config.script_port = config.robot.script_port;
   client_config.realtime_port = config.robot.realtime_port;
   client_config.rtde_port = config.robot.rtde_port;
-  client_config.state_interface =
-      config.robot.state_interface == "rtde" ? ur::StateInterface::rtde : ur::StateInterface::realtime;
-  client_config.controller_period_s = e_series ? 0.002 : 0.008;
-  client_config.rtde_frequency_hz = e_series ? 500.0 : 125.0;
+  client_config.state_interface = config.robot.state_interface;
+  client_config.controller_period_s = series.cycle_s;
+  client_config.rtde_frequency_hz = series.rtde_frequency_hz;
   if (config.use_sim) {
     sim::ServerConfig sc;
     sc.host = "127.0.0.1";
     sc.ports = {0, 0, 0, 0, 0};
-    sc.controller.model = *model_id;
-    sc.controller.series = e_series ? sim::ControllerSeries::e_series : sim::ControllerSeries::cb3;
+    sc.controller.model = config.model;
+    sc.controller.series = config.series;
     sc.controller.tcp_offset = tcp_offset;
     if (config.sim_initial_q) sc.controller.initial_q_rad = *config.sim_initial_q;
     server = std::make_unique<sim::SimServer>(sc);
@@ -96,10 +94,10 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
     client_config.script_port = server->port(sim::ServerPort::secondary);
     client_config.realtime_port = server->port(sim::ServerPort::realtime);
     client_config.rtde_port = server->port(sim::ServerPort::rtde);
-    report.robot = "simulator (" + config.model + ", " + (e_series ? "e-Series" : "CB3") + ") at " +
+    report.robot = "simulator (" + std::string(model.name) + ", " + std::string(series.name) + ") at " +
                    server->endpoint(sim::ServerPort::realtime);
   } else {
-    report.robot = config.model + " at " + config.robot.host;
+    report.robot = std::string(model.name) + " at " + config.robot.host;
   }
 
   ur::RobotClient client(client_config);
@@ -124,7 +122,7 @@ SessionReport run_session(const teleop::SessionConfig& config, const SessionOutp
 
   device->start();
 
-  const kinematics::Kinematics kin(kinematics::model(*model_id), tcp_offset);
+  const kinematics::Kinematics kin(model, tcp_offset);
   teleop::RealtimeSessionConfig rc;
   rc.teleop = config.teleop;
   rc.duration_s = config.duration_s;

@@ -25,10 +25,12 @@ void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   r.expect_keys(n, "robot", {"model", "series", "tcp_offset", "sim", "host", "script_port", "realtime_port",
                              "rtde_port", "interface", "initial_q", "state_timeout_s"});
   if (n["model"]) {
-    c.model = r.text(n["model"], "robot.model");
-    if (!kinematics::parse_model(c.model)) r.fail(n["model"], "robot.model", "unknown model '" + c.model + "'");
+    const std::string name = r.text(n["model"], "robot.model");
+    const auto id = kinematics::parse_model(name);
+    if (!id) r.fail(n["model"], "robot.model", "unknown model '" + name + "'");
+    c.model = *id;
   }
-  if (n["series"]) c.series = r.choice(n["series"], "robot.series", {"cb3", "e"});
+  if (n["series"]) c.series = *ur::parse_series(r.choice(n["series"], "robot.series", {"cb3", "e"}));
   if (n["tcp_offset"]) c.tcp_offset = r.numbers<6>(n["tcp_offset"], "robot.tcp_offset");
   if (n["sim"]) c.use_sim = r.boolean(n["sim"], "robot.sim");
   if (n["host"]) {
@@ -41,14 +43,18 @@ void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   port("script_port", c.robot.script_port);
   port("realtime_port", c.robot.realtime_port);
   port("rtde_port", c.robot.rtde_port);
-  if (n["interface"]) c.robot.state_interface = r.choice(n["interface"], "robot.interface", {"realtime", "rtde"});
+  if (n["interface"]) {
+    c.robot.state_interface = r.choice(n["interface"], "robot.interface", {"realtime", "rtde"}) == "rtde"
+                                  ? ur::StateInterface::rtde
+                                  : ur::StateInterface::realtime;
+  }
   if (n["state_timeout_s"]) {
     c.robot.state_timeout_s = r.in_range(n["state_timeout_s"], "robot.state_timeout_s", kStateTimeoutRange);
   }
   if (n["initial_q"]) {
     c.sim_initial_q = r.numbers<6>(n["initial_q"], "robot.initial_q");
     // Against the model this file names (read above, whatever the key order), or the default.
-    const kinematics::RobotModel& model = kinematics::model(*kinematics::parse_model(c.model));
+    const kinematics::RobotModel& model = kinematics::model(c.model);
     for (std::size_t i = 0; i < 6; ++i) {
       const double q = (*c.sim_initial_q)[i];
       if (q < model.q_min_rad[i] || q > model.q_max_rad[i]) {

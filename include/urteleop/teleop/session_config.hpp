@@ -3,8 +3,11 @@
 // from the command line. Every key is documented in docs/CONFIG.md.
 
 #include "urteleop/config/number_range.hpp"
+#include "urteleop/kinematics/model.hpp"
 #include "urteleop/math/types.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
+#include "urteleop/ur/robot_client.hpp"
+#include "urteleop/ur/series.hpp"
 
 #include <cstdint>
 #include <filesystem>
@@ -34,13 +37,13 @@ struct RobotEndpoint {
   std::uint16_t script_port{30002};
   std::uint16_t realtime_port{30003};
   std::uint16_t rtde_port{30004};
-  std::string state_interface{"realtime"};  // realtime | rtde
+  ur::StateInterface state_interface{ur::StateInterface::realtime};  // robot.interface: realtime | rtde
   double state_timeout_s{0.5};  // no fresh state for this long: the robot is lost, the run ends
 };
 
 struct SessionConfig {
-  std::string model{"ur10"};      // kinematics model
-  std::string series{"cb3"};      // cb3 (125 Hz state) | e (500 Hz state)
+  kinematics::ModelId model{kinematics::ModelId::ur10};
+  ur::ControllerSeries series{ur::ControllerSeries::cb3};  // its facts: ur::profile_of(series)
   math::UrPoseVector tcp_offset{};
   bool use_sim{false};            // start the embedded simulator and connect to it
   RobotEndpoint robot{};
