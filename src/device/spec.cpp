@@ -17,6 +17,66 @@ namespace {
 constexpr const char* kSpecSyntax =
     "touch[:NAME], spacemouse, scripted:PROFILE[,key=value...] or replay:FILE";
 
+std::unique_ptr<InputDevice> make_scripted(const DeviceSpec& spec) {
+  ParamReader params(spec.text, spec.params);
+  auto source = std::make_unique<ScriptedOperator>(spec.argument, params);
+  params.finish();
+  return std::make_unique<TimedDevice>(std::move(source));
+}
+
+void check_scripted(const DeviceSpec& spec) {
+  ParamReader params(spec.text, spec.params);
+  (void)ScriptedOperator(spec.argument, params);  // pure: no thread, no clock
+  params.finish();
+}
+
+std::unique_ptr<InputDevice> make_replay(const DeviceSpec& spec) {
+  return std::make_unique<TimedDevice>(std::make_unique<ReplaySource>(read_recording(spec.argument), spec.argument));
+}
+
+void check_spacemouse(const DeviceSpec& spec) {
+  ParamReader params(spec.text, spec.params);
+  (void)parse_spacemouse_config(params);
+  params.finish();
+}
+
+bool always_built() { return true; }
+
+/// One row per device backend: a new backend is a row here plus its own code.
+struct Backend {
+  std::string_view name;  // the spec's type word
+  DeviceType type;
+  bool (*built)();        // compiled into this build
+  std::unique_ptr<InputDevice> (*make)(const DeviceSpec&);
+  void (*check)(const DeviceSpec&);  // what can be checked without hardware; nullptr: nothing
+  DeviceProbe (*probe)();            // looks for connected hardware; nullptr: none to look for
+};
+
+// In the order built_backends() lists them.
+constexpr Backend kBackends[] = {
+    {"scripted", DeviceType::kScripted, &always_built, &make_scripted, &check_scripted, nullptr},
+    // The recording is checked, row by row, when it is read.
+    {"replay", DeviceType::kReplay, &always_built, &make_replay, nullptr, nullptr},
+    // The backend reads its own keys (it may not be built here).
+    {"touch", DeviceType::kTouch, &touch_backend_built, &make_touch_device, nullptr, &probe_touch},
+    {"spacemouse", DeviceType::kSpaceMouse, &spacemouse_backend_built, &make_spacemouse_device, &check_spacemouse,
+     &probe_spacemouse},
+};
+
+const Backend* backend_named(std::string_view name) {
+  for (const Backend& b : kBackends) {
+    if (b.name == name) return &b;
+  }
+  return nullptr;
+}
+
+const Backend* backend_of(DeviceType type) {
+  for (const Backend& b : kBackends) {
+    if (b.type == type) return &b;
+  }
+  return nullptr;
+}
+
 }  // namespace
 
 bool parse_double(std::string_view text, double& out) {
@@ -40,24 +100,19 @@ DeviceSpec parse_device_spec(std::string_view text) {
   const std::size_t colon = text.find(':');
   const std::size_t comma = text.find(',');
   const std::string_view type = trim(text.substr(0, std::min(colon, comma)));
-  if (type == "replay") {
-    spec.type = DeviceType::kReplay;
+  const Backend* backend = backend_named(type);
+  if (backend == nullptr) {
+    throw SpecError(quoted + ": unknown device type '" + std::string(type) + "' (expected " +
+                    kSpecSyntax + ")");
+  }
+  spec.type = backend->type;
+  if (spec.type == DeviceType::kReplay) {
     if (colon == std::string_view::npos || colon > comma) {
       throw SpecError(quoted + ": replay needs a file (replay:FILE)");
     }
     spec.argument = std::string(trim(text.substr(colon + 1)));
     if (spec.argument.empty()) throw SpecError(quoted + ": replay needs a file (replay:FILE)");
     return spec;
-  }
-  if (type == "touch") {
-    spec.type = DeviceType::kTouch;
-  } else if (type == "spacemouse") {
-    spec.type = DeviceType::kSpaceMouse;
-  } else if (type == "scripted") {
-    spec.type = DeviceType::kScripted;
-  } else {
-    throw SpecError(quoted + ": unknown device type '" + std::string(type) + "' (expected " +
-                    kSpecSyntax + ")");
   }
   std::string_view rest = comma == std::string_view::npos ? std::string_view{} : text.substr(comma + 1);
   if (colon != std::string_view::npos && colon < comma) {
@@ -189,39 +244,14 @@ void ParamReader::finish() const {
 // ---------------------------------------------------------------------------------------------
 
 void check_device_spec(const DeviceSpec& spec) {
-  ParamReader params(spec.text, spec.params);
-  switch (spec.type) {
-    case DeviceType::kScripted:
-      (void)ScriptedOperator(spec.argument, params);  // pure: no thread, no clock
-      params.finish();
-      return;
-    case DeviceType::kSpaceMouse:
-      (void)parse_spacemouse_config(params);
-      params.finish();
-      return;
-    case DeviceType::kReplay:  // the recording is checked, row by row, when it is read
-    case DeviceType::kTouch:   // the backend reads its own keys (it may not be built here)
-      return;
-  }
+  const Backend* backend = backend_of(spec.type);
+  if (backend != nullptr && backend->check != nullptr) backend->check(spec);
 }
 
 std::unique_ptr<InputDevice> make_device(const DeviceSpec& spec) {
-  switch (spec.type) {
-    case DeviceType::kScripted: {
-      ParamReader params(spec.text, spec.params);
-      auto source = std::make_unique<ScriptedOperator>(spec.argument, params);
-      params.finish();
-      return std::make_unique<TimedDevice>(std::move(source));
-    }
-    case DeviceType::kReplay:
-      return std::make_unique<TimedDevice>(
-          std::make_unique<ReplaySource>(read_recording(spec.argument), spec.argument));
-    case DeviceType::kTouch:
-      return make_touch_device(spec);
-    case DeviceType::kSpaceMouse:
-      return make_spacemouse_device(spec);
-  }
-  throw SpecError("device spec '" + spec.text + "': unknown type");
+  const Backend* backend = backend_of(spec.type);
+  if (backend == nullptr) throw SpecError("device spec '" + spec.text + "': unknown type");
+  return backend->make(spec);
 }
 
 std::unique_ptr<InputDevice> make_device(std::string_view text) {
@@ -229,12 +259,19 @@ std::unique_ptr<InputDevice> make_device(std::string_view text) {
 }
 
 std::vector<std::string> built_backends() {
-  std::vector<std::string> names{"scripted", "replay"};
-  if (touch_backend_built()) names.emplace_back("touch");
-  if (spacemouse_backend_built()) names.emplace_back("spacemouse");
+  std::vector<std::string> names;
+  for (const Backend& b : kBackends) {
+    if (b.built()) names.emplace_back(b.name);
+  }
   return names;
 }
 
-std::vector<DeviceProbe> probe_devices() { return {probe_touch(), probe_spacemouse()}; }
+std::vector<DeviceProbe> probe_devices() {
+  std::vector<DeviceProbe> probes;
+  for (const Backend& b : kBackends) {
+    if (b.probe != nullptr) probes.push_back(b.probe());
+  }
+  return probes;
+}
 
 }  // namespace urteleop::device
