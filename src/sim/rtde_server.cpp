@@ -16,54 +16,6 @@ namespace urteleop::sim {
 
 namespace {
 
-struct NamedSource {
-  std::string_view name;
-  RtdeSource source;
-};
-
-constexpr std::array kOutputSources{
-    NamedSource{"timestamp", RtdeSource::timestamp},
-    NamedSource{"target_q", RtdeSource::target_q},
-    NamedSource{"target_qd", RtdeSource::target_qd},
-    NamedSource{"target_qdd", RtdeSource::target_qdd},
-    NamedSource{"target_current", RtdeSource::target_current},
-    NamedSource{"target_moment", RtdeSource::target_moment},
-    NamedSource{"actual_q", RtdeSource::actual_q},
-    NamedSource{"actual_qd", RtdeSource::actual_qd},
-    NamedSource{"actual_current", RtdeSource::actual_current},
-    NamedSource{"joint_control_output", RtdeSource::joint_control_output},
-    NamedSource{"actual_TCP_pose", RtdeSource::actual_tcp_pose},
-    NamedSource{"actual_TCP_speed", RtdeSource::actual_tcp_speed},
-    NamedSource{"actual_TCP_force", RtdeSource::actual_tcp_force},
-    NamedSource{"target_TCP_pose", RtdeSource::target_tcp_pose},
-    NamedSource{"target_TCP_speed", RtdeSource::target_tcp_speed},
-    NamedSource{"actual_digital_input_bits", RtdeSource::digital_input_bits},
-    NamedSource{"actual_digital_output_bits", RtdeSource::digital_output_bits},
-    NamedSource{"joint_temperatures", RtdeSource::joint_temperatures},
-    NamedSource{"robot_mode", RtdeSource::robot_mode},
-    NamedSource{"joint_mode", RtdeSource::joint_mode},
-    NamedSource{"safety_mode", RtdeSource::safety_mode},
-    NamedSource{"safety_status", RtdeSource::safety_status},
-    NamedSource{"actual_tool_accelerometer", RtdeSource::tool_accelerometer},
-    NamedSource{"speed_scaling", RtdeSource::speed_scaling},
-    NamedSource{"target_speed_fraction", RtdeSource::target_speed_fraction},
-    NamedSource{"actual_momentum", RtdeSource::momentum},
-    NamedSource{"actual_main_voltage", RtdeSource::main_voltage},
-    NamedSource{"actual_robot_voltage", RtdeSource::robot_voltage},
-    NamedSource{"actual_robot_current", RtdeSource::robot_current},
-    NamedSource{"actual_joint_voltage", RtdeSource::joint_voltage},
-    NamedSource{"runtime_state", RtdeSource::runtime_state},
-    NamedSource{"elbow_position", RtdeSource::elbow_position},
-    NamedSource{"elbow_velocity", RtdeSource::elbow_velocity},
-    NamedSource{"robot_status_bits", RtdeSource::robot_status_bits},
-    NamedSource{"safety_status_bits", RtdeSource::safety_status_bits},
-    NamedSource{"tool_mode", RtdeSource::tool_mode},
-    NamedSource{"input_bit_registers0_to_31", RtdeSource::input_bits_0_31},
-    NamedSource{"input_bit_registers32_to_63", RtdeSource::input_bits_32_63},
-    NamedSource{"output_bit_registers0_to_31", RtdeSource::output_bits_0_31},
-    NamedSource{"output_bit_registers32_to_63", RtdeSource::output_bits_32_63},
-};
-
 // "input_int_register_12" → (int register, 12); the type table has already checked the range.
 struct RegisterName {
   bool input{false};
@@ -107,6 +59,134 @@ bool bit_of(const std::array<std::uint64_t, 2>& bits, std::uint8_t index) {
   return ((bits[index / 64U] >> (index % 64U)) & 1U) != 0;
 }
 
+std::uint64_t robot_status_bits(const ControllerState& s) {
+  // Bit 0 power on, bit 1 program running.
+  const bool powered = s.robot_mode == RobotMode::idle || s.robot_mode == RobotMode::running ||
+                       s.robot_mode == RobotMode::power_on;
+  return (powered ? 1U : 0U) | (s.program_running ? 2U : 0U);
+}
+
+std::uint64_t safety_status_bits(const ControllerState& s) {
+  // Bit 0 normal, 1 reduced, 2 protective stop, 3 recovery, 4 safeguard stop, 5 system
+  // e-stop, 6 robot e-stop, 7 e-stop (either), 8 violation, 9 fault.
+  const int mode = static_cast<int>(s.safety_mode);
+  std::uint64_t bits = mode >= 1 && mode <= 9 ? (std::uint64_t{1} << (mode < 8 ? mode - 1 : mode)) : 0U;
+  if (s.safety_mode == SafetyMode::system_emergency_stop || s.safety_mode == SafetyMode::robot_emergency_stop) {
+    bits |= 1U << 7U;
+  }
+  return bits;
+}
+
+using St = ControllerState;
+using Regs = RtdeRegisters;
+using Val = ur::RtdeValue;
+
+/// One row per output variable the simulator models: a new one is a row here. The type is
+/// the protocol's (ur::rtde_output_type); a known name without a row reads as zeros.
+struct OutputRow {
+  std::string_view name;
+  RtdeOutputReader read;
+};
+
+constexpr std::array kOutputs{
+    OutputRow{"timestamp", [](const St& s, const Regs&, std::uint8_t, Val& o) { put(o, s.time_s); }},
+    OutputRow{"target_q", [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.target.q_rad); }},
+    OutputRow{"target_qd", [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.target.qd_radps); }},
+    OutputRow{"target_qdd",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.target.qdd_radps2); }},
+    OutputRow{"target_current",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.current_target_A); }},
+    OutputRow{"target_moment",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.moment_target_Nm); }},
+    OutputRow{"actual_q", [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.actual.q_rad); }},
+    OutputRow{"actual_qd", [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.actual.qd_radps); }},
+    OutputRow{"actual_current",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.current_actual_A); }},
+    OutputRow{"joint_control_output",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.current_control_A); }},
+    OutputRow{"actual_TCP_pose",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.tcp_pose_actual); }},
+    OutputRow{"actual_TCP_speed",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.tcp_speed_actual); }},
+    OutputRow{"actual_TCP_force", [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.tcp_force); }},
+    OutputRow{"target_TCP_pose",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.tcp_pose_target); }},
+    OutputRow{"target_TCP_speed",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.tcp_speed_target); }},
+    OutputRow{"actual_digital_input_bits",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put_integer(o, s.digital_inputs); }},
+    OutputRow{"actual_digital_output_bits",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put_integer(o, s.digital_outputs); }},
+    OutputRow{"joint_temperatures",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.motor_temperature_C); }},
+    OutputRow{"robot_mode",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) {
+                put_integer(o, signed_bits(static_cast<std::int32_t>(s.robot_mode)));
+              }},
+    OutputRow{"joint_mode",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) {
+                for (std::size_t i = 0; i < 6; ++i) o.integer[i] = signed_bits(static_cast<std::int32_t>(s.joint_modes[i]));
+              }},
+    OutputRow{"safety_mode",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) {
+                put_integer(o, static_cast<std::uint64_t>(s.safety_mode));
+              }},
+    OutputRow{"safety_status",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) {
+                put_integer(o, static_cast<std::uint64_t>(s.safety_status));
+              }},
+    OutputRow{"actual_tool_accelerometer",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put3(o, s.tool_accelerometer_mps2); }},
+    OutputRow{"speed_scaling", [](const St& s, const Regs&, std::uint8_t, Val& o) { put(o, s.speed_scaling); }},
+    OutputRow{"target_speed_fraction",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put(o, s.target_speed_fraction); }},
+    OutputRow{"actual_momentum",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put(o, s.linear_momentum_norm); }},
+    OutputRow{"actual_main_voltage",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put(o, s.main_voltage_V); }},
+    OutputRow{"actual_robot_voltage",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put(o, s.robot_voltage_V); }},
+    OutputRow{"actual_robot_current",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put(o, s.robot_current_A); }},
+    OutputRow{"actual_joint_voltage",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put6(o, s.joint_voltage_V); }},
+    OutputRow{"runtime_state",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) {
+                put_integer(o, rtde_runtime_state(s.program_state));
+              }},
+    OutputRow{"elbow_position",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put3(o, s.elbow_position_m); }},
+    OutputRow{"elbow_velocity",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put3(o, s.elbow_velocity_mps); }},
+    OutputRow{"robot_status_bits",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put_integer(o, robot_status_bits(s)); }},
+    OutputRow{"safety_status_bits",
+              [](const St& s, const Regs&, std::uint8_t, Val& o) { put_integer(o, safety_status_bits(s)); }},
+    OutputRow{"tool_mode", [](const St&, const Regs&, std::uint8_t, Val& o) { put_integer(o, 253); }},
+    OutputRow{"input_bit_registers0_to_31",
+              [](const St&, const Regs& r, std::uint8_t, Val& o) { put_integer(o, r.input_bits[0] & 0xFFFFFFFFU); }},
+    OutputRow{"input_bit_registers32_to_63",
+              [](const St&, const Regs& r, std::uint8_t, Val& o) { put_integer(o, r.input_bits[0] >> 32U); }},
+    OutputRow{"output_bit_registers0_to_31",
+              [](const St&, const Regs& r, std::uint8_t, Val& o) { put_integer(o, r.output_bits[0] & 0xFFFFFFFFU); }},
+    OutputRow{"output_bit_registers32_to_63",
+              [](const St&, const Regs& r, std::uint8_t, Val& o) { put_integer(o, r.output_bits[0] >> 32U); }},
+};
+
+// The numbered registers ("input_int_register_12"), by direction and kind; index: the number.
+void read_input_int(const St&, const Regs& r, std::uint8_t i, Val& o) { put_integer(o, signed_bits(r.input_int[i])); }
+void read_input_double(const St&, const Regs& r, std::uint8_t i, Val& o) { put(o, r.input_double[i]); }
+void read_input_bit(const St&, const Regs& r, std::uint8_t i, Val& o) {
+  put_integer(o, bit_of(r.input_bits, i) ? 1 : 0);
+}
+void read_output_int(const St&, const Regs& r, std::uint8_t i, Val& o) {
+  put_integer(o, signed_bits(r.output_int[i]));
+}
+void read_output_double(const St&, const Regs& r, std::uint8_t i, Val& o) { put(o, r.output_double[i]); }
+void read_output_bit(const St&, const Regs& r, std::uint8_t i, Val& o) {
+  put_integer(o, bit_of(r.output_bits, i) ? 1 : 0);
+}
+
 }  // namespace
 
 std::uint32_t rtde_runtime_state(ProgramState state) {
@@ -122,96 +202,30 @@ std::uint32_t rtde_runtime_state(ProgramState state) {
 std::optional<RtdeOutputField> resolve_rtde_output(std::string_view name) {
   const std::optional<ur::RtdeType> type = ur::rtde_output_type(name);
   if (!type) return std::nullopt;
-  RtdeOutputField field{RtdeSource::zero, 0, *type};
-  for (const NamedSource& entry : kOutputSources) {
-    if (entry.name == name) {
-      field.source = entry.source;
+  RtdeOutputField field{&read_rtde_zero, 0, *type};
+  for (const OutputRow& row : kOutputs) {
+    if (row.name == name) {
+      field.read = row.read;
       return field;
     }
   }
   if (const auto reg = parse_register_name(name)) {
     field.index = reg->index;
     switch (reg->kind) {
-      case 'i': field.source = reg->input ? RtdeSource::input_int_register : RtdeSource::output_int_register; break;
-      case 'd':
-        field.source = reg->input ? RtdeSource::input_double_register : RtdeSource::output_double_register;
-        break;
-      default: field.source = reg->input ? RtdeSource::input_bit_register : RtdeSource::output_bit_register; break;
+      case 'i': field.read = reg->input ? &read_input_int : &read_output_int; break;
+      case 'd': field.read = reg->input ? &read_input_double : &read_output_double; break;
+      default: field.read = reg->input ? &read_input_bit : &read_output_bit; break;
     }
   }
   return field;
 }
 
+void read_rtde_zero(const ControllerState&, const RtdeRegisters&, std::uint8_t, ur::RtdeValue&) {}
+
 void read_rtde_output(const RtdeOutputField& field, const ControllerState& s, const RtdeRegisters& r,
                       ur::RtdeValue& out) {
   out = {};
-  switch (field.source) {
-    case RtdeSource::zero: break;
-    case RtdeSource::timestamp: put(out, s.time_s); break;
-    case RtdeSource::target_q: put6(out, s.target.q_rad); break;
-    case RtdeSource::target_qd: put6(out, s.target.qd_radps); break;
-    case RtdeSource::target_qdd: put6(out, s.target.qdd_radps2); break;
-    case RtdeSource::target_current: put6(out, s.current_target_A); break;
-    case RtdeSource::target_moment: put6(out, s.moment_target_Nm); break;
-    case RtdeSource::actual_q: put6(out, s.actual.q_rad); break;
-    case RtdeSource::actual_qd: put6(out, s.actual.qd_radps); break;
-    case RtdeSource::actual_current: put6(out, s.current_actual_A); break;
-    case RtdeSource::joint_control_output: put6(out, s.current_control_A); break;
-    case RtdeSource::actual_tcp_pose: put6(out, s.tcp_pose_actual); break;
-    case RtdeSource::actual_tcp_speed: put6(out, s.tcp_speed_actual); break;
-    case RtdeSource::actual_tcp_force: put6(out, s.tcp_force); break;
-    case RtdeSource::target_tcp_pose: put6(out, s.tcp_pose_target); break;
-    case RtdeSource::target_tcp_speed: put6(out, s.tcp_speed_target); break;
-    case RtdeSource::digital_input_bits: put_integer(out, s.digital_inputs); break;
-    case RtdeSource::digital_output_bits: put_integer(out, s.digital_outputs); break;
-    case RtdeSource::joint_temperatures: put6(out, s.motor_temperature_C); break;
-    case RtdeSource::robot_mode: put_integer(out, signed_bits(static_cast<std::int32_t>(s.robot_mode))); break;
-    case RtdeSource::joint_mode:
-      for (std::size_t i = 0; i < 6; ++i) out.integer[i] = signed_bits(static_cast<std::int32_t>(s.joint_modes[i]));
-      break;
-    case RtdeSource::safety_mode: put_integer(out, static_cast<std::uint64_t>(s.safety_mode)); break;
-    case RtdeSource::safety_status: put_integer(out, static_cast<std::uint64_t>(s.safety_status)); break;
-    case RtdeSource::tool_accelerometer: put3(out, s.tool_accelerometer_mps2); break;
-    case RtdeSource::speed_scaling: put(out, s.speed_scaling); break;
-    case RtdeSource::target_speed_fraction: put(out, s.target_speed_fraction); break;
-    case RtdeSource::momentum: put(out, s.linear_momentum_norm); break;
-    case RtdeSource::main_voltage: put(out, s.main_voltage_V); break;
-    case RtdeSource::robot_voltage: put(out, s.robot_voltage_V); break;
-    case RtdeSource::robot_current: put(out, s.robot_current_A); break;
-    case RtdeSource::joint_voltage: put6(out, s.joint_voltage_V); break;
-    case RtdeSource::runtime_state: put_integer(out, rtde_runtime_state(s.program_state)); break;
-    case RtdeSource::elbow_position: put3(out, s.elbow_position_m); break;
-    case RtdeSource::elbow_velocity: put3(out, s.elbow_velocity_mps); break;
-    case RtdeSource::robot_status_bits: {
-      // Bit 0 power on, bit 1 program running.
-      const bool powered = s.robot_mode == RobotMode::idle || s.robot_mode == RobotMode::running ||
-                           s.robot_mode == RobotMode::power_on;
-      put_integer(out, (powered ? 1U : 0U) | (s.program_running ? 2U : 0U));
-      break;
-    }
-    case RtdeSource::safety_status_bits: {
-      // Bit 0 normal, 1 reduced, 2 protective stop, 3 recovery, 4 safeguard stop, 5 system
-      // e-stop, 6 robot e-stop, 7 e-stop (either), 8 violation, 9 fault.
-      const int mode = static_cast<int>(s.safety_mode);
-      std::uint64_t bits = mode >= 1 && mode <= 9 ? (std::uint64_t{1} << (mode < 8 ? mode - 1 : mode)) : 0U;
-      if (s.safety_mode == SafetyMode::system_emergency_stop || s.safety_mode == SafetyMode::robot_emergency_stop) {
-        bits |= 1U << 7U;
-      }
-      put_integer(out, bits);
-      break;
-    }
-    case RtdeSource::tool_mode: put_integer(out, 253); break;
-    case RtdeSource::input_int_register: put_integer(out, signed_bits(r.input_int[field.index])); break;
-    case RtdeSource::input_double_register: put(out, r.input_double[field.index]); break;
-    case RtdeSource::input_bit_register: put_integer(out, bit_of(r.input_bits, field.index) ? 1 : 0); break;
-    case RtdeSource::input_bits_0_31: put_integer(out, r.input_bits[0] & 0xFFFFFFFFU); break;
-    case RtdeSource::input_bits_32_63: put_integer(out, r.input_bits[0] >> 32U); break;
-    case RtdeSource::output_int_register: put_integer(out, signed_bits(r.output_int[field.index])); break;
-    case RtdeSource::output_double_register: put(out, r.output_double[field.index]); break;
-    case RtdeSource::output_bit_register: put_integer(out, bit_of(r.output_bits, field.index) ? 1 : 0); break;
-    case RtdeSource::output_bits_0_31: put_integer(out, r.output_bits[0] & 0xFFFFFFFFU); break;
-    case RtdeSource::output_bits_32_63: put_integer(out, r.output_bits[0] >> 32U); break;
-  }
+  field.read(s, r, field.index, out);
 }
 
 std::optional<RtdeInputField> resolve_rtde_input(std::string_view name) {

@@ -28,59 +28,15 @@ struct RtdeRegisters {
   std::array<std::uint64_t, 2> output_bits{};
 };
 
-/// Where an output variable's value comes from.
-enum class RtdeSource : std::uint8_t {
-  zero,  // a variable the controller has but the simulator does not model: zeros of its type
-  timestamp,
-  target_q,
-  target_qd,
-  target_qdd,
-  target_current,
-  target_moment,
-  actual_q,
-  actual_qd,
-  actual_current,
-  joint_control_output,
-  actual_tcp_pose,
-  actual_tcp_speed,
-  actual_tcp_force,
-  target_tcp_pose,
-  target_tcp_speed,
-  digital_input_bits,
-  digital_output_bits,
-  joint_temperatures,
-  robot_mode,
-  joint_mode,
-  safety_mode,
-  safety_status,
-  tool_accelerometer,
-  speed_scaling,
-  target_speed_fraction,
-  momentum,
-  main_voltage,
-  robot_voltage,
-  robot_current,
-  joint_voltage,
-  runtime_state,
-  elbow_position,
-  elbow_velocity,
-  robot_status_bits,
-  safety_status_bits,
-  tool_mode,
-  input_int_register,     // index: register number
-  input_double_register,
-  input_bit_register,
-  input_bits_0_31,
-  input_bits_32_63,
-  output_int_register,
-  output_double_register,
-  output_bit_register,
-  output_bits_0_31,
-  output_bits_32_63,
-};
+/// Reads one output variable's value (`index`: the register number of a numbered register).
+using RtdeOutputReader = void (*)(const ControllerState& state, const RtdeRegisters& registers,
+                                  std::uint8_t index, ur::RtdeValue& out);
+/// A variable the controller has but the simulator does not model: zeros of its type.
+void read_rtde_zero(const ControllerState& state, const RtdeRegisters& registers, std::uint8_t index,
+                    ur::RtdeValue& out);
 
 struct RtdeOutputField {
-  RtdeSource source{RtdeSource::zero};
+  RtdeOutputReader read{&read_rtde_zero};
   std::uint8_t index{0};
   ur::RtdeType type{ur::RtdeType::double_};
 };
