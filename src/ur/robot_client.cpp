@@ -55,28 +55,58 @@ std::chrono::nanoseconds to_duration(double seconds) {
   return std::chrono::nanoseconds(runtime::s_to_ns(seconds));
 }
 
-// The RTDE output recipe the client asks for, and where each variable lands in RobotState.
-constexpr std::string_view kRtdeOutputs =
-    "timestamp,actual_q,actual_qd,actual_TCP_pose,actual_TCP_speed,robot_mode,safety_mode,"
-    "runtime_state,speed_scaling";
-enum RtdeOutput : std::size_t {
-  kTimestamp, kActualQ, kActualQd, kActualTcpPose, kActualTcpSpeed, kRobotMode, kSafetyMode,
-  kRuntimeState, kSpeedScaling, kRtdeOutputCount
-};
 constexpr std::uint32_t kRuntimeStatePlaying = 2;
 
-void fill_from_rtde(const RtdeDataPackage& data, RobotState& out) noexcept {
-  for (std::size_t j = 0; j < 6; ++j) {
-    out.q[j] = data.values[kActualQ].real[j];
-    out.qd[j] = data.values[kActualQd].real[j];
-    out.tcp_pose[j] = data.values[kActualTcpPose].real[j];
-    out.tcp_twist[j] = data.values[kActualTcpSpeed].real[j];
+void set6(const RtdeValue& v, std::array<double, 6>& out) noexcept {
+  for (std::size_t j = 0; j < 6; ++j) out[j] = v.real[j];
+}
+
+// The RTDE output recipe the client asks for: one row per variable, in recipe order, with
+// where it lands in RobotState. A new variable is one row.
+struct RtdeOutputRow {
+  std::string_view name;
+  void (*set)(const RtdeValue& value, RobotState& out) noexcept;
+};
+constexpr std::array kRtdeOutputRows{
+    RtdeOutputRow{"timestamp", [](const RtdeValue& v, RobotState& o) noexcept { o.controller_time_s = v.as_double(); }},
+    RtdeOutputRow{"actual_q", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.q); }},
+    RtdeOutputRow{"actual_qd", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.qd); }},
+    RtdeOutputRow{"actual_TCP_pose", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.tcp_pose); }},
+    RtdeOutputRow{"actual_TCP_speed", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.tcp_twist); }},
+    RtdeOutputRow{"robot_mode",
+                  [](const RtdeValue& v, RobotState& o) noexcept { o.robot_mode = static_cast<RobotMode>(v.as_int32()); }},
+    RtdeOutputRow{"safety_mode",
+                  [](const RtdeValue& v, RobotState& o) noexcept {
+                    o.safety_mode = static_cast<SafetyMode>(v.as_int32());
+                  }},
+    RtdeOutputRow{"runtime_state",
+                  [](const RtdeValue& v, RobotState& o) noexcept {
+                    o.program_running = v.as_uint32() == kRuntimeStatePlaying;
+                  }},
+    RtdeOutputRow{"speed_scaling", [](const RtdeValue& v, RobotState& o) noexcept { o.speed_scaling = v.as_double(); }},
+};
+constexpr std::size_t kRtdeOutputCount = kRtdeOutputRows.size();
+
+// The names, comma-separated, as the setup request sends them (built from the table).
+constexpr std::size_t rtde_outputs_length() {
+  std::size_t n = kRtdeOutputCount - 1;
+  for (const RtdeOutputRow& row : kRtdeOutputRows) n += row.name.size();
+  return n;
+}
+constexpr std::array<char, rtde_outputs_length()> join_rtde_outputs() {
+  std::array<char, rtde_outputs_length()> out{};
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < kRtdeOutputCount; ++i) {
+    if (i > 0) out[at++] = ',';
+    for (char c : kRtdeOutputRows[i].name) out[at++] = c;
   }
-  out.controller_time_s = data.values[kTimestamp].as_double();
-  out.robot_mode = static_cast<RobotMode>(data.values[kRobotMode].as_int32());
-  out.safety_mode = static_cast<SafetyMode>(data.values[kSafetyMode].as_int32());
-  out.program_running = data.values[kRuntimeState].as_uint32() == kRuntimeStatePlaying;
-  out.speed_scaling = data.values[kSpeedScaling].as_double();
+  return out;
+}
+constexpr std::array kRtdeOutputChars = join_rtde_outputs();
+constexpr std::string_view kRtdeOutputs{kRtdeOutputChars.data(), kRtdeOutputChars.size()};
+
+void fill_from_rtde(const RtdeDataPackage& data, RobotState& out) noexcept {
+  for (std::size_t i = 0; i < kRtdeOutputCount; ++i) kRtdeOutputRows[i].set(data.values[i], out);
 }
 
 void require(bool ok, const char* field, const std::string& why) {
