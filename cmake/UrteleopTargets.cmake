@@ -8,11 +8,15 @@ function(urteleop_warnings target)
     -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
 endfunction()
 
-# urteleop_layer(NAME SOURCES... DEPS ...): a library urteleop_<name>, alias urteleop::<name>,
-# built from src/<name>/*.cpp, public headers in include/urteleop/<name>/, installed and exported.
+# urteleop_layer(NAME [DIR dir] DEPS ...): a library urteleop_<name>, alias urteleop::<name>,
+# built from src/<dir>/*.cpp (dir defaults to name; e.g. sim/model for sim_model), public headers
+# in include/urteleop/<dir>/, installed and exported.
 function(urteleop_layer name)
-  cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  cmake_parse_arguments(ARG "" "DIR" "DEPS;PRIVATE_DEPS" ${ARGN})
+  if(NOT ARG_DIR)
+    set(ARG_DIR ${name})
+  endif()
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_DIR}/*.cpp)
   set(target urteleop_${name})
   if(NOT sources)
     # A header-only layer (so far): an interface target with the same name and deps.

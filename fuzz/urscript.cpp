@@ -4,7 +4,7 @@
 
 #include "urteleop/kinematics/kinematics.hpp"
 #include "urteleop/math/pose.hpp"
-#include "urteleop/sim/urscript.hpp"
+#include "urteleop/sim/urscript/urscript.hpp"
 
 #include <cstddef>
 #include <cstdint>

@@ -47,7 +47,19 @@ if(NOT URTELEOP_WITH_SPACENAV STREQUAL "OFF")
     message(STATUS "urteleop: SpaceMouse backend: off (libspnav not found)")
   endif()
 endif()
-urteleop_layer(sim        DEPS urteleop::ur urteleop::kinematics urteleop::math urteleop::runtime urteleop::config)
+# The simulator, three layers (docs/ARCHITECTURE.md): the URScript interpreter (needs no robot),
+# the controller model (implements the interpreter's ScriptHost), the controller and its servers.
+urteleop_layer(sim_urscript DIR sim/urscript DEPS urteleop::math urteleop::kinematics)
+urteleop_layer(sim_model    DIR sim/model    DEPS urteleop::kinematics urteleop::ur urteleop::sim_urscript)
+urteleop_layer(sim_server   DIR sim/server   DEPS urteleop::sim_model urteleop::sim_urscript urteleop::ur
+                                                  urteleop::kinematics urteleop::math urteleop::runtime
+                                                  urteleop::config)
+# All three, for consumers that use the simulator as a whole.
+add_library(urteleop_sim INTERFACE)
+set_target_properties(urteleop_sim PROPERTIES EXPORT_NAME sim)
+target_link_libraries(urteleop_sim INTERFACE urteleop::sim_server urteleop::sim_model urteleop::sim_urscript)
+add_library(urteleop::sim ALIAS urteleop_sim)
+install(TARGETS urteleop_sim EXPORT urteleopTargets)
 urteleop_layer(teleop     DEPS urteleop::ur urteleop::device urteleop::kinematics urteleop::telemetry urteleop::config)
 urteleop_layer(experiments DEPS urteleop::teleop urteleop::sim)
 
@@ -55,7 +67,8 @@ urteleop_layer(experiments DEPS urteleop::teleop urteleop::sim)
 add_library(urteleop_core INTERFACE)
 set_target_properties(urteleop_core PROPERTIES EXPORT_NAME core)
 target_link_libraries(urteleop_core INTERFACE
-  urteleop::experiments urteleop::teleop urteleop::sim urteleop::device urteleop::ur
+  urteleop::experiments urteleop::teleop urteleop::sim urteleop::sim_server urteleop::sim_model
+  urteleop::sim_urscript urteleop::device urteleop::ur
   urteleop::telemetry urteleop::config urteleop::kinematics urteleop::runtime urteleop::math)
 add_library(urteleop::core ALIAS urteleop_core)
 install(TARGETS urteleop_core EXPORT urteleopTargets)

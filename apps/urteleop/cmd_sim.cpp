@@ -5,8 +5,8 @@
 #include "command.hpp"
 
 #include "urteleop/kinematics/model.hpp"
-#include "urteleop/sim/server.hpp"
-#include "urteleop/sim/server_config.hpp"
+#include "urteleop/sim/server/server.hpp"
+#include "urteleop/sim/server/server_config.hpp"
 
 #include <pthread.h>
 

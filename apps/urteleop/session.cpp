@@ -4,7 +4,7 @@
 
 #include "urteleop/device/spec.hpp"
 #include "urteleop/kinematics/kinematics.hpp"
-#include "urteleop/sim/server.hpp"
+#include "urteleop/sim/server/server.hpp"
 #include "urteleop/ur/robot_client.hpp"
 
 #include <unistd.h>

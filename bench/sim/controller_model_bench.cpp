@@ -2,8 +2,8 @@
 // streaming speedl, one new speedl every 4 ms of virtual time (every second cycle). The
 // `x_realtime` counter is virtual seconds per wall second (target ≥ 1000).
 
-#include "urteleop/sim/controller.hpp"
-#include "urteleop/sim/controller_model.hpp"
+#include "urteleop/sim/server/sim_controller.hpp"
+#include "urteleop/sim/model/controller_model.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -13,12 +13,12 @@
 
 namespace {
 
-using urteleop::sim::ControllerConfig;
+using urteleop::sim::SimControllerConfig;
 using urteleop::sim::ControllerSeries;
 using urteleop::sim::SafetyMode;
 
-ControllerConfig e_series_ur10() {
-  ControllerConfig config;
+SimControllerConfig e_series_ur10() {
+  SimControllerConfig config;
   config.series = ControllerSeries::e_series;
   return config;
 }
@@ -50,12 +50,12 @@ void BM_StreamingSpeedlModel(benchmark::State& state) {
 }
 BENCHMARK(BM_StreamingSpeedlModel);
 
-/// The same through the whole Controller: a one-line speedl script text every 4 ms (each
+/// The same through the whole SimController: a one-line speedl script text every 4 ms (each
 /// compiled, started, aborting the previous program), then two cycles.
 void BM_StreamingSpeedlScripts(benchmark::State& state) {
-  urteleop::sim::ControllerOptions options;
+  urteleop::sim::SimControllerOptions options;
   options.script_log_capacity = 0;  // the log is for tests; keep memory flat here
-  urteleop::sim::Controller controller(e_series_ur10(), options);
+  urteleop::sim::SimController controller(e_series_ur10(), options);
   const double dt = controller.cycle_period_s();
   std::array<char, 160> script{};
   std::uint64_t cycles = 0;

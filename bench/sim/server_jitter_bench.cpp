@@ -7,7 +7,7 @@
 //   gaps                      packets a client missed (virtual time jumped by more than a cycle)
 
 #include "urteleop/runtime/clock.hpp"
-#include "urteleop/sim/server.hpp"
+#include "urteleop/sim/server/server.hpp"
 #include "urteleop/ur/realtime.hpp"
 
 #include <benchmark/benchmark.h>

@@ -2,8 +2,8 @@
 // the first step that starts the motion on the real controller model), a whole program's
 // compile, and the VM's instruction rate.
 
-#include "urteleop/sim/controller_model.hpp"
-#include "urteleop/sim/urscript.hpp"
+#include "urteleop/sim/model/controller_model.hpp"
+#include "urteleop/sim/urscript/urscript.hpp"
 
 #include <benchmark/benchmark.h>
 

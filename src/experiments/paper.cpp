@@ -3,7 +3,7 @@
 #include "urteleop/device/profiles.hpp"
 #include "urteleop/experiments/virtual_run.hpp"
 #include "urteleop/runtime/clock.hpp"
-#include "urteleop/sim/controller.hpp"
+#include "urteleop/sim/server/sim_controller.hpp"
 #include "urteleop/ur/command.hpp"
 #include "urteleop/ur/script.hpp"
 
@@ -75,11 +75,11 @@ JointStreamRun run_joint_stream(std::string_view command, const JointSineSpec& s
   if (spec.joint < 0 || spec.joint > 5 || !(spec.stream_rate_hz > 0) || !(spec.duration_s > 0)) {
     throw std::invalid_argument("run_joint_stream: joint 0..5, positive rate and duration");
   }
-  sim::ControllerConfig robot;
+  sim::SimControllerConfig robot;
   robot.series = options.series;
   robot.model = options.model;
   robot.seed = options.seed;
-  sim::Controller controller(robot);
+  sim::SimController controller(robot);
   const sim::JointVector q0 = robot.initial_q_rad;
   const double w = 2 * std::numbers::pi * spec.frequency_hz;
   // Starts at rest: q = q0 + A (1 − cos ωt), qd = A ω sin ωt.
@@ -271,9 +271,9 @@ PaperResults run_paper_experiments(const PaperOptions& options,
                                    const std::function<void(int, int, std::string_view)>& progress) {
   PaperResults results;
   results.options = options;
-  sim::ControllerConfig robot;
+  sim::SimControllerConfig robot;
   robot.series = options.series;
-  results.controller_rate_hz = 1.0 / sim::Controller(robot).cycle_period_s();
+  results.controller_rate_hz = 1.0 / sim::SimController(robot).cycle_period_s();
   results.compared_controllers = {teleop::ControllerKind::paper_speedl_only, teleop::ControllerKind::paper,
                                   teleop::ControllerKind::feedback, teleop::ControllerKind::servo,
                                   teleop::ControllerKind::joint};

@@ -2,7 +2,7 @@
 
 #include "urteleop/kinematics/kinematics.hpp"
 #include "urteleop/runtime/clock.hpp"
-#include "urteleop/sim/in_process_link.hpp"
+#include "urteleop/sim/server/in_process_link.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -42,7 +42,7 @@ VirtualRunResult run_virtual(const device::SampleSource& operator_source, const 
   if (!(config.teleop.period_s > 0.0) || !(config.duration_s > 0.0)) {
     throw std::invalid_argument("run_virtual: period and duration must be positive");
   }
-  sim::Controller controller(config.robot);
+  sim::SimController controller(config.robot);
   sim::InProcessLink link(controller, layout_for(config.robot.series));
   const kinematics::Kinematics kinematics(kinematics::model(config.robot.model), config.robot.tcp_offset);
   CorruptingLink corrupting(link, config.faults.corrupt_tcp_x_m);

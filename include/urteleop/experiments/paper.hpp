@@ -6,7 +6,7 @@
 
 #include "urteleop/device/scripted.hpp"
 #include "urteleop/kinematics/model.hpp"
-#include "urteleop/sim/controller_model.hpp"
+#include "urteleop/sim/model/controller_model.hpp"
 #include "urteleop/teleop/controller.hpp"
 
 #include <array>

@@ -4,7 +4,7 @@
 // much faster than real time; the experiments and the acceptance tests are built on it.
 
 #include "urteleop/device/scripted.hpp"
-#include "urteleop/sim/controller.hpp"
+#include "urteleop/sim/server/sim_controller.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
 #include "urteleop/telemetry/run_statistics.hpp"
 
@@ -30,7 +30,7 @@ struct VirtualFaults {
 };
 
 struct VirtualRunConfig {
-  sim::ControllerConfig robot{};            // model, series, initial joints, lag, noise
+  sim::SimControllerConfig robot{};         // model, series, initial joints, lag, noise
   teleop::TeleoperatorConfig teleop{};      // period, mapping, controller
   double duration_s{10.0};                  // control time; the operator source decides its motion
   VirtualFaults faults{};

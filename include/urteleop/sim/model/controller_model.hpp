@@ -1,0 +1,258 @@
+#pragma once
+// The simulated UR controller's model: the arm (any kinematics model), its target and actual
+// joint states, the motion generators, limits and protective stops, robot and safety modes.
+// Stepped one controller cycle at a time in virtual time; the URScript interpreter drives it
+// through ScriptHost. Every parameter, default and rule is described in docs/SIMULATOR.md.
+// step() allocates nothing; two models built from the same config and fed the same calls
+// produce the same bits.
+
+#include "urteleop/kinematics/kinematics.hpp"
+#include "urteleop/math/pose.hpp"
+#include "urteleop/sim/model/dropping_ring.hpp"
+#include "urteleop/sim/model/motion.hpp"
+#include "urteleop/sim/urscript/script_host.hpp"
+#include "urteleop/ur/realtime.hpp"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+#include <variant>
+
+namespace urteleop::sim {
+
+enum class ControllerSeries : std::uint8_t { cb3, e_series };
+
+/// Timing and realtime-interface layout of a controller series.
+struct SeriesTiming {
+  double cycle_s;                     // 0.008 CB3, 0.002 e-Series
+  int layout_major;                   // realtime packet layout version the series emits
+  int layout_minor;
+  std::size_t realtime_packet_bytes;  // 1108 (3.5+), 1116 (5.9)
+};
+SeriesTiming series_timing(ControllerSeries series);
+
+/// Robot and safety modes: the wire's, defined once in the protocol layer.
+using RobotMode = ur::RobotMode;
+using SafetyMode = ur::SafetyMode;
+
+/// Joint modes used by the model (wire numbers).
+enum class JointMode : std::int32_t { power_off = 239, running = 253, idle = 255 };
+
+/// Program state (community numbering of the realtime packet).
+enum class ProgramState : std::uint8_t { stopped = 1, running = 2, pausing = 3, paused = 4 };
+
+/// The choices URScript leaves open, in one place (docs/SIMULATOR.md, "Motion policy").
+struct MotionPolicy {
+  enum class MoveInterrupt : std::uint8_t {
+    decelerate_first,  // a movej/movel arriving in motion first stops (at its own a), then runs
+    start_at_once,     // plan from the current position at once, dropping the velocity (a jump)
+  };
+  MoveInterrupt move_interrupt{MoveInterrupt::decelerate_first};
+  /// speedj/speedl ramp from the current velocity (true) or from rest, dropping it (false).
+  bool speed_ramps_from_current{true};
+  /// A servoj in a new script continues the servoj that script aborted (its tracker state),
+  /// as a streamed speedl continues from the current velocity (true); or starts a new tracker
+  /// from the current joints, as after any other motion (false).
+  bool servo_continues_across_scripts{true};
+  /// Deceleration used when a program ends or is aborted with the arm moving and the last
+  /// motion has no usable acceleration (servoj; a ≤ 0). Otherwise the last motion's own
+  /// acceleration is used (stopl at a/aRot after speedl and movel, stopj at a after the rest).
+  double fallback_stop_decel_radps2{4.0};
+  /// Below this joint speed (every joint) the arm counts as standing still.
+  double standstill_speed_radps{1e-9};
+};
+
+struct SimControllerConfig {
+  ControllerSeries series{ControllerSeries::cb3};
+  kinematics::ModelId model{kinematics::ModelId::ur10};
+  math::Pose tcp_offset{};
+  /// Away from every singularity of a UR (elbow bent, wrist 2 at −π/2).
+  JointVector initial_q_rad{0.0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966,
+                            -1.5707963267948966, 0.0};
+  /// Powered, brakes released, ready to run programs. The server may start at power_off.
+  RobotMode initial_robot_mode{RobotMode::running};
+  /// Time constant of the first-order lag by which the actual joints follow the target (0: none).
+  double servo_lag_s{0.004};
+  /// Standard deviation of the Gaussian noise added to the reported actual joint angles.
+  double encoder_noise_rad{0.0};
+  std::uint64_t seed{1};
+  /// Relative slack on the joint speed limits and absolute slack (rad) on the position limits
+  /// before a protective stop (rounding only, not a tolerance on purpose).
+  double speed_limit_slack{1e-9};
+  double position_limit_slack_rad{1e-9};
+  MotionPolicy policy{};
+};
+
+/// Everything the realtime packet (and RTDE's common outputs) carries. Currents, torques and
+/// temperatures have no physical model: zeros, or nominal constants where a zero would be odd.
+struct ControllerState {
+  std::uint64_t cycle{0};
+  double time_s{0.0};  // cycle · period
+  JointState target{};
+  JointState actual{};  // q with encoder noise when configured
+  JointVector current_target_A{};
+  JointVector moment_target_Nm{};
+  JointVector current_actual_A{};
+  JointVector current_control_A{};
+  JointVector joint_voltage_V{};
+  JointVector motor_temperature_C{};
+  std::array<JointMode, 6> joint_modes{};
+  math::UrPoseVector tcp_pose_actual{};
+  math::UrPoseVector tcp_pose_target{};
+  std::array<double, 6> tcp_speed_actual{};  // [v m/s; ω rad/s], base frame
+  std::array<double, 6> tcp_speed_target{};
+  std::array<double, 6> tcp_force{};
+  std::array<double, 3> tool_accelerometer_mps2{0.0, 0.0, 9.81};
+  std::array<double, 3> elbow_position_m{};
+  std::array<double, 3> elbow_velocity_mps{};
+  double speed_scaling{1.0};
+  double target_speed_fraction{1.0};
+  double linear_momentum_norm{0.0};
+  double main_voltage_V{48.0};
+  double robot_voltage_V{48.0};
+  double robot_current_A{0.0};
+  std::uint64_t digital_inputs{0};
+  std::uint64_t digital_outputs{0};
+  RobotMode robot_mode{RobotMode::running};
+  SafetyMode safety_mode{SafetyMode::normal};
+  SafetyMode safety_status{SafetyMode::normal};  // 5.9 layout; the same value here
+  ProgramState program_state{ProgramState::stopped};
+  bool program_running{false};
+  bool protective_stopped{false};
+};
+
+/// Why the model did something the caller should report (the SimController turns events into
+/// robot messages).
+enum class ModelEventKind : std::uint8_t {
+  protective_stop,  // a limit was hit or one was requested (see ProtectiveStopCause)
+  motion_refused,   // a motion start while not allowed (not running, protective stop)
+  unreachable,      // movel/movej: no joint solution for a pose on the way
+};
+enum class ProtectiveStopCause : std::uint8_t {
+  none,
+  joint_position_limit,
+  joint_speed_limit,
+  singularity,  // the Jacobian could not be inverted, or the motion was not finite
+  requested,    // trigger_protective_stop() (fault injection, tests)
+};
+struct ModelEvent {
+  ModelEventKind kind{ModelEventKind::protective_stop};
+  ProtectiveStopCause cause{ProtectiveStopCause::none};
+  int joint{-1};      // the joint at fault, 0-based; −1 when none
+  double value{0.0};  // the offending position (rad) or speed (rad/s)
+  double time_s{0.0};
+};
+std::string_view describe(ModelEventKind kind);
+std::string_view describe(ProtectiveStopCause cause);
+
+class ControllerModel final : public ScriptHost {
+ public:
+  explicit ControllerModel(const SimControllerConfig& config = {});
+
+  // --- Virtual time.
+  /// Advances the motion, the actual state and every derived value by one cycle.
+  void step();
+  const ControllerState& state() const { return state_; }
+  const SimControllerConfig& config() const { return config_; }
+  const SeriesTiming& timing() const { return timing_; }
+
+  // --- Dashboard and safety. Each returns false (and changes nothing) when not applicable.
+  bool power_on();        // power_off → idle
+  bool power_off();       // any → power_off; the arm stops at once
+  bool release_brakes();  // idle → running
+  /// Halts the arm within this cycle (target velocity to zero, target position held), safety
+  /// mode protective_stop, motions refused until unlock_protective_stop().
+  void trigger_protective_stop(ProtectiveStopCause cause = ProtectiveStopCause::requested,
+                               int joint = -1, double value = 0.0);
+  bool unlock_protective_stop();
+  /// Motion starts are accepted (running, normal safety).
+  bool motion_allowed() const;
+
+  // --- Program bookkeeping (the SimController owns the program; the model shows its state).
+  void set_program_running(bool running);
+  void set_program_state(ProgramState program_state);
+  /// The program was aborted (new script, dashboard stop, runtime error): if the arm moves, it
+  /// decelerates to rest by the end-of-program rule; a motion started later replaces that.
+  void decelerate_to_rest();
+
+  // --- Events since the last call, oldest first (a small ring; the oldest are dropped).
+  bool pop_event(ModelEvent& event) { return events_.pop(event); }
+
+  // --- ScriptHost.
+  void start_movej(const MovejCommand& command) override;
+  void start_movel(const MovelCommand& command) override;
+  void start_speedj(const SpeedjCommand& command) override;
+  void start_speedl(const SpeedlCommand& command) override;
+  void start_servoj(const ServojCommand& command) override;
+  void start_stopj(const StopjCommand& command) override;
+  void start_stopl(const StoplCommand& command) override;
+  bool motion_returned() const override { return motion_returned_; }
+  void program_ended(ProgramEnd end, const ScriptError* error) override;
+  JointVector actual_joint_positions() const override { return state_.actual.q_rad; }
+  JointVector target_joint_positions() const override { return state_.target.q_rad; }
+  JointVector actual_joint_speeds() const override { return state_.actual.qd_radps; }
+  math::UrPoseVector actual_tcp_pose() const override { return state_.tcp_pose_actual; }
+  math::UrPoseVector target_tcp_pose() const override { return state_.tcp_pose_target; }
+  std::array<double, 6> actual_tcp_speed() const override { return state_.tcp_speed_actual; }
+  const kinematics::Kinematics& kinematics() const override { return kinematics_; }
+  double cycle_period_s() const override { return timing_.cycle_s; }
+  void text_message(std::string_view text) override;
+
+  /// Where textmsg() texts go (the SimController queues them as robot messages); none: dropped.
+  /// The view passed to the sink is valid only during the call.
+  using TextSink = void (*)(void* context, std::string_view text);
+  void set_text_sink(TextSink sink, void* context) {
+    text_sink_ = sink;
+    text_context_ = context;
+  }
+
+ private:
+  enum class MotionSpace : std::uint8_t { joint, cartesian };
+  using Generator = std::variant<std::monostate, MovejGenerator, MovelGenerator,
+                                 JointVelocityGenerator, CartesianVelocityGenerator, ServoGenerator>;
+  using PendingMove = std::variant<std::monostate, MovejCommand, MovelCommand>;
+
+  bool accept_motion();
+  bool moving() const;
+  void begin_stop(MotionSpace space, double a, double a_rot);
+  void start_move_now(const PendingMove& move);
+  void remember_stop_rule(MotionSpace space, double a, double a_rot);
+  /// Checks a candidate target against the limits; raises the protective stop when it fails.
+  bool within_limits(const JointState& candidate);
+  void update_actual(const JointState& previous_target);
+  /// Recomputes poses and twists; `target_twist` when the generator knew it exactly.
+  void update_derived(const math::Vec6* target_twist = nullptr);
+  void push_event(const ModelEvent& event) { events_.push(event); }
+  double next_gaussian();
+
+  SimControllerConfig config_;
+  SeriesTiming timing_;
+  kinematics::Kinematics kinematics_;
+  ControllerState state_{};
+  math::Pose target_pose_{};  // forward(state_.target.q_rad), kept for the generators
+  JacobianCache jacobian_cache_{};  // passed to every generator step
+
+  Generator generator_{};
+  /// The servoj tracker a program's end interrupted during the current cycle (between two
+  /// steps): a servoj starting before the next step continues it (MotionPolicy).
+  std::optional<ServoGenerator> interrupted_servo_{};
+  PendingMove pending_{};
+  bool motion_returned_{true};
+  // How to stop when the program ends or is aborted.
+  MotionSpace stop_space_{MotionSpace::joint};
+  double stop_a_{0.0};
+  double stop_a_rot_{0.0};
+
+  JointState actual_clean_{};  // the actual state before encoder noise
+  std::uint64_t rng_state_{0};
+
+  DroppingRing<ModelEvent, 16> events_{};
+
+  TextSink text_sink_{nullptr};
+  void* text_context_{nullptr};
+  double lag_decay_{0.0};  // e^(−dt/servo_lag)
+};
+
+}  // namespace urteleop::sim

@@ -1,0 +1,47 @@
+#pragma once
+// The simulator in the same process, as a RobotLink, stepped in virtual time. Commands take the
+// same path as over TCP — formatted to URScript text, then compiled by the simulator's
+// interpreter — and state comes back through a real realtime packet, encoded by the simulator
+// and decoded by the client's codec. Deterministic: no thread, no socket, no clock.
+
+#include "urteleop/sim/server/sim_controller.hpp"
+#include "urteleop/ur/realtime.hpp"
+#include "urteleop/ur/robot_link.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace urteleop::sim {
+
+class InProcessLink final : public ur::RobotLink {
+ public:
+  /// `layout`: the realtime packet the state travels in (3.5+ for CB3, 5.9 for e-Series).
+  InProcessLink(SimController& controller, ur::RealtimeLayout layout);
+
+  /// The state of the controller's last cycle, received "now" (never stale while connected).
+  bool latest(ur::RobotState& out) const noexcept override;
+  /// Submits the command's script text; it starts at the controller's next cycle.
+  ur::SendResult send(const ur::Command& command) noexcept override;
+
+  /// Runs one controller cycle and takes its realtime packet as the latest state.
+  void step();
+
+  /// Fault injection: a disconnected link delivers no state (latest() false) and refuses sends.
+  void set_connected(bool connected) noexcept { connected_ = connected; }
+  /// Fault injection: state packets stop arriving (latest() reports the old state as stale).
+  void set_state_frozen(bool frozen) noexcept { frozen_ = frozen; }
+
+  SimController& controller() noexcept { return *controller_; }
+  std::uint64_t scripts_sent() const noexcept { return scripts_sent_; }
+
+ private:
+  SimController* controller_;
+  ur::RealtimeLayout layout_;
+  std::array<std::uint8_t, 1232> packet_{};
+  ur::RobotState state_{};
+  bool connected_{true};
+  bool frozen_{false};
+  std::uint64_t scripts_sent_{0};
+};
+
+}  // namespace urteleop::sim

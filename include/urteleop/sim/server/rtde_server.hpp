@@ -1,0 +1,117 @@
+#pragma once
+// The simulator's side of RTDE (port 30004): which controller value each output variable name
+// stands for, which register each input name writes, and the general-purpose registers. The
+// wire codecs are ur/rtde.hpp; the per-connection protocol (version, setup, start/pause, data
+// packages at the requested frequency) runs in the server. Names are resolved once, when a
+// recipe is set up, so a data package is filled by index, without any string look-up.
+// Supported variables and rules: docs/SIMULATOR_SERVER.md ("RTDE").
+
+#include "urteleop/sim/model/controller_model.hpp"
+#include "urteleop/ur/rtde.hpp"
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+namespace urteleop::sim {
+
+/// The RTDE general-purpose registers: inputs written by RTDE clients, outputs by programs.
+/// Int and double registers 0–47; bit registers 0–127 (0–63 also as two packed UINT32 words).
+struct RtdeRegisters {
+  static constexpr std::size_t kWordRegisters = 48;
+  std::array<std::int32_t, kWordRegisters> input_int{};
+  std::array<double, kWordRegisters> input_double{};
+  std::array<std::uint64_t, 2> input_bits{};  // bit i is bit i % 64 of word i / 64
+  std::array<std::int32_t, kWordRegisters> output_int{};
+  std::array<double, kWordRegisters> output_double{};
+  std::array<std::uint64_t, 2> output_bits{};
+};
+
+/// Where an output variable's value comes from.
+enum class RtdeSource : std::uint8_t {
+  zero,  // a variable the controller has but the simulator does not model: zeros of its type
+  timestamp,
+  target_q,
+  target_qd,
+  target_qdd,
+  target_current,
+  target_moment,
+  actual_q,
+  actual_qd,
+  actual_current,
+  joint_control_output,
+  actual_tcp_pose,
+  actual_tcp_speed,
+  actual_tcp_force,
+  target_tcp_pose,
+  target_tcp_speed,
+  digital_input_bits,
+  digital_output_bits,
+  joint_temperatures,
+  robot_mode,
+  joint_mode,
+  safety_mode,
+  safety_status,
+  tool_accelerometer,
+  speed_scaling,
+  target_speed_fraction,
+  momentum,
+  main_voltage,
+  robot_voltage,
+  robot_current,
+  joint_voltage,
+  runtime_state,
+  elbow_position,
+  elbow_velocity,
+  robot_status_bits,
+  safety_status_bits,
+  tool_mode,
+  input_int_register,     // index: register number
+  input_double_register,
+  input_bit_register,
+  input_bits_0_31,
+  input_bits_32_63,
+  output_int_register,
+  output_double_register,
+  output_bit_register,
+  output_bits_0_31,
+  output_bits_32_63,
+};
+
+struct RtdeOutputField {
+  RtdeSource source{RtdeSource::zero};
+  std::uint8_t index{0};
+  ur::RtdeType type{ur::RtdeType::double_};
+};
+
+/// The field behind an output name; nullopt for names the controller does not know (NOT_FOUND).
+std::optional<RtdeOutputField> resolve_rtde_output(std::string_view name);
+/// The current value of a field.
+void read_rtde_output(const RtdeOutputField& field, const ControllerState& state,
+                      const RtdeRegisters& registers, ur::RtdeValue& out);
+
+/// What an input variable writes.
+struct RtdeInputField {
+  enum class Target : std::uint8_t {
+    ignored,  // a controller input the simulator does not model (digital outputs, sliders, ...)
+    int_register,
+    double_register,
+    bit_register,
+    bits_0_31,
+    bits_32_63,
+  };
+  Target target{Target::ignored};
+  std::uint8_t index{0};
+  ur::RtdeType type{ur::RtdeType::int32};
+};
+
+/// The field behind an input name; nullopt for names the controller does not accept.
+std::optional<RtdeInputField> resolve_rtde_input(std::string_view name);
+/// Stores one received input value.
+void write_rtde_input(const RtdeInputField& field, const ur::RtdeValue& value, RtdeRegisters& registers);
+
+/// RTDE runtime_state numbering (0 stopping, 1 stopped, 2 playing, 3 pausing, 4 paused).
+std::uint32_t rtde_runtime_state(ProgramState state);
+
+}  // namespace urteleop::sim

@@ -1,0 +1,92 @@
+#pragma once
+// The URScript interpreter: compile a script's text into a Program (lexer → parser → AST →
+// bytecode), then run it one controller cycle at a time with Program::step(host). A program is a
+// small virtual machine with an explicit value stack and call frames, so it can stop at any
+// blocking call (movej, movel, speedl, servoj, stopl, sleep, sync, ...) and resume on a later
+// cycle; nothing runs on a thread of its own. Supported subset and semantics: docs/URSCRIPT.md.
+
+#include "urteleop/sim/urscript/script_host.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string_view>
+
+namespace urteleop::sim {
+
+namespace urscript {
+struct Bytecode;  // compiled form, defined in src/sim/urscript_compiler.hpp
+struct Machine;   // run-time state, defined in src/sim/urscript_vm.hpp
+}  // namespace urscript
+
+struct ScriptLimits {
+  /// Instructions one step() may execute without reaching a blocking call. A program that needs
+  /// more (a loop that never calls sync(), sleep() or a motion) is stopped with a runtime error,
+  /// the way a real controller faults a thread that uses too much time without yielding.
+  /// 20 000 instructions take about 0.3 ms (bench_sim BM_UrscriptLoopStep), well inside a cycle.
+  std::uint32_t instructions_per_step{20'000};
+  /// Nested user-function calls (recursion depth).
+  std::uint32_t max_call_depth{64};
+  /// Value-stack slots (arguments, temporaries and locals of every active call).
+  std::uint32_t max_stack_values{4096};
+};
+
+/// What step() left behind.
+enum class StepStatus : std::uint8_t {
+  blocked,   // waiting on a motion, sleep or sync; call step() again next cycle
+  finished,  // ran to its end (now and on every later call)
+  failed,    // stopped by a runtime error (error() says which); also after abort()
+};
+
+struct CompileResult;
+
+class Program {
+ public:
+  Program(Program&&) noexcept;
+  Program& operator=(Program&&) noexcept;
+  ~Program();
+
+  /// Runs until the program blocks or ends, at most `limits.instructions_per_step`
+  /// instructions. Allocates nothing. Calls host.program_ended() once, when it ends.
+  StepStatus step(ScriptHost& host) noexcept;
+
+  /// Stops the program without telling the host (the caller is replacing or halting it).
+  void abort() noexcept;
+  /// Puts the program back to where it was when compiled (no globals, nothing run), so a
+  /// finished or aborted program can run again without compiling it again. Allocates nothing.
+  void restart() noexcept;
+
+  StepStatus status() const noexcept;
+  /// The runtime error that stopped the program, if any.
+  const ScriptError* error() const noexcept;
+  /// The name of the program's def ("prog" for `def prog():`); "" for a wrapped statement list.
+  std::string_view name() const noexcept;
+  /// Steps taken and instructions run so far (for tests and benchmarks).
+  std::uint64_t steps() const noexcept;
+  std::uint64_t instructions() const noexcept;
+
+ private:
+  friend struct CompileResult;
+  friend CompileResult compile_script(std::string_view text, const ScriptLimits& limits);
+  Program(std::shared_ptr<const urscript::Bytecode> code, const ScriptLimits& limits);
+
+  std::shared_ptr<const urscript::Bytecode> code_;
+  std::unique_ptr<urscript::Machine> machine_;
+};
+
+/// Either a ready-to-run program or the first syntax / compile error (with line and column).
+struct CompileResult {
+  std::optional<Program> program;
+  ScriptError error{};
+
+  bool ok() const { return program.has_value(); }
+};
+
+/// Compiles a script as received on a controller port: one or more `def name(): ... end` (the
+/// one def that is not called by another is the program; a single def is the program), or bare
+/// statements, which are wrapped as a program. Unknown functions, wrong argument counts and
+/// unknown keyword arguments are reported here, not at run time.
+CompileResult compile_script(std::string_view text, const ScriptLimits& limits = {});
+
+}  // namespace urteleop::sim

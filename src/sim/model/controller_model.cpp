@@ -1,0 +1,444 @@
+// The simulated controller's model: generators, limits, modes, the actual-state lag.
+
+#include "urteleop/sim/model/controller_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace urteleop::sim {
+
+namespace {
+
+using math::Vec6;
+
+Eigen::Map<const Vec6> as_vec(const JointVector& v) { return Eigen::Map<const Vec6>(v.data()); }
+std::array<double, 6> as_array(const Vec6& v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
+
+std::uint64_t splitmix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31U);
+}
+
+/// J(q)·q̇; zero at rest without evaluating the Jacobian.
+std::array<double, 6> tcp_twist(const kinematics::Kinematics& kin, const JointVector& q,
+                                const JointVector& qd) {
+  if (std::all_of(qd.begin(), qd.end(), [](double v) { return v == 0.0; })) return {};
+  return as_array(kin.jacobian(q) * as_vec(qd));
+}
+
+}  // namespace
+
+SeriesTiming series_timing(ControllerSeries series) {
+  if (series == ControllerSeries::e_series) return {0.002, 5, 9, 1116};
+  return {0.008, 3, 5, 1108};
+}
+
+std::string_view describe(ModelEventKind kind) {
+  switch (kind) {
+    case ModelEventKind::protective_stop: return "protective stop";
+    case ModelEventKind::motion_refused: return "motion refused";
+    case ModelEventKind::unreachable: return "target pose unreachable";
+  }
+  return "unknown event";
+}
+
+std::string_view describe(ProtectiveStopCause cause) {
+  switch (cause) {
+    case ProtectiveStopCause::none: return "none";
+    case ProtectiveStopCause::joint_position_limit: return "joint position limit";
+    case ProtectiveStopCause::joint_speed_limit: return "joint speed limit";
+    case ProtectiveStopCause::singularity: return "singularity";
+    case ProtectiveStopCause::requested: return "requested";
+  }
+  return "unknown cause";
+}
+
+ControllerModel::ControllerModel(const SimControllerConfig& config)
+    : config_(config),
+      timing_(series_timing(config.series)),
+      kinematics_(kinematics::model(config.model), config.tcp_offset) {
+  if (!math::all_finite(config.initial_q_rad) || !kinematics_.within_limits(config.initial_q_rad))
+    throw std::invalid_argument("controller model: initial joint positions are not finite or "
+                                "outside the joint limits of " +
+                                std::string(kinematics_.model().name));
+  if (!(config.servo_lag_s >= 0.0) || !std::isfinite(config.servo_lag_s))
+    throw std::invalid_argument("controller model: servo_lag_s must be finite and >= 0");
+  if (!(config.encoder_noise_rad >= 0.0) || !std::isfinite(config.encoder_noise_rad))
+    throw std::invalid_argument("controller model: encoder_noise_rad must be finite and >= 0");
+  if (!(config.policy.fallback_stop_decel_radps2 > 0.0))
+    throw std::invalid_argument("controller model: fallback_stop_decel_radps2 must be > 0");
+  lag_decay_ = config.servo_lag_s > 0.0 ? std::exp(-timing_.cycle_s / config.servo_lag_s) : 0.0;
+  rng_state_ = config.seed;
+  stop_a_ = config.policy.fallback_stop_decel_radps2;
+  state_.target.q_rad = config.initial_q_rad;
+  actual_clean_ = state_.target;
+  state_.actual = actual_clean_;
+  state_.robot_mode = config.initial_robot_mode;
+  state_.motor_temperature_C.fill(30.0);
+  state_.joint_voltage_V.fill(48.0);
+  update_derived();
+}
+
+// --- Cycle -------------------------------------------------------------------------------------
+
+void ControllerModel::step() {
+  interrupted_servo_.reset();  // a cycle has passed: the stop it was replaced by has begun
+  const JointState previous = state_.target;
+  const double dt = timing_.cycle_s;
+  if (!motion_allowed()) {
+    generator_ = std::monostate{};
+    pending_ = std::monostate{};
+  }
+  if (std::holds_alternative<std::monostate>(generator_) &&
+      !std::holds_alternative<std::monostate>(pending_)) {
+    const PendingMove move = pending_;
+    pending_ = std::monostate{};
+    start_move_now(move);
+  }
+
+  JointState next;
+  bool twist_known = false;
+  Vec6 twist = Vec6::Zero();
+  next.q_rad = previous.q_rad;  // hold
+  for (std::size_t i = 0; i < 6; ++i) next.qdd_radps2[i] = -previous.qd_radps[i] / dt;
+  if (!std::holds_alternative<std::monostate>(generator_)) {
+    const MotionStep out = std::visit(
+        [&](auto& generator) -> MotionStep {
+          if constexpr (std::is_same_v<std::decay_t<decltype(generator)>, std::monostate>) {
+            return {};
+          } else {
+            return generator.step(previous, dt, MotionContext{kinematics_, jacobian_cache_});
+          }
+        },
+        generator_);
+    if (out.fault != MotionFault::none) {
+      if (out.fault == MotionFault::unreachable)
+        push_event({ModelEventKind::unreachable, ProtectiveStopCause::none, -1, 0.0,
+                    state_.time_s + dt});
+      trigger_protective_stop(ProtectiveStopCause::singularity);
+    } else if (within_limits(out.state)) {
+      next = out.state;
+      twist_known = out.tcp_twist_known;
+      twist = out.tcp_twist;
+      if (std::holds_alternative<std::monostate>(pending_)) motion_returned_ = out.returned;
+      if (out.complete) generator_ = std::monostate{};
+    }
+  }
+  state_.target = next;
+  ++state_.cycle;
+  state_.time_s = static_cast<double>(state_.cycle) * dt;
+  update_actual(previous);
+  update_derived(twist_known ? &twist : nullptr);
+}
+
+bool ControllerModel::within_limits(const JointState& candidate) {
+  const auto& model = kinematics_.model();
+  const double dt = timing_.cycle_s;
+  const double speed_scale = 1.0 + config_.speed_limit_slack;
+  for (std::size_t i = 0; i < 6; ++i) {
+    const int joint = static_cast<int>(i);
+    const double q = candidate.q_rad[i];
+    const double qd = candidate.qd_radps[i];
+    if (!std::isfinite(q) || !std::isfinite(qd)) {
+      trigger_protective_stop(ProtectiveStopCause::singularity, joint, q);
+      return false;
+    }
+    if (q < model.q_min_rad[i] - config_.position_limit_slack_rad ||
+        q > model.q_max_rad[i] + config_.position_limit_slack_rad) {
+      trigger_protective_stop(ProtectiveStopCause::joint_position_limit, joint, q);
+      return false;
+    }
+    const double limit = model.qd_max_radps[i] * speed_scale;
+    const double mean_speed = (q - state_.target.q_rad[i]) / dt;
+    if (std::abs(qd) > limit || std::abs(mean_speed) > limit) {
+      trigger_protective_stop(ProtectiveStopCause::joint_speed_limit, joint,
+                              std::abs(qd) > limit ? qd : mean_speed);
+      return false;
+    }
+  }
+  return true;
+}
+
+void ControllerModel::update_actual(const JointState& previous_target) {
+  const JointState& target = state_.target;
+  const double dt = timing_.cycle_s;
+  const double tau = config_.servo_lag_s;
+  if (tau <= 0.0) {
+    actual_clean_ = target;
+  } else {
+    // Exact response of ẋ = (u − x)/τ to the target moving linearly over the cycle.
+    const double beta = lag_decay_;
+    for (std::size_t i = 0; i < 6; ++i) {
+      const double u0 = previous_target.q_rad[i];
+      const double u1 = target.q_rad[i];
+      const double rate = (u1 - u0) / dt;
+      const double x1 = u1 + beta * (actual_clean_.q_rad[i] - u0) - rate * tau * (1.0 - beta);
+      const double xd1 = (u1 - x1) / tau;
+      actual_clean_.qdd_radps2[i] = (xd1 - actual_clean_.qd_radps[i]) / dt;
+      actual_clean_.q_rad[i] = x1;
+      actual_clean_.qd_radps[i] = xd1;
+    }
+  }
+  state_.actual = actual_clean_;
+  if (config_.encoder_noise_rad > 0.0)
+    for (double& q : state_.actual.q_rad) q += config_.encoder_noise_rad * next_gaussian();
+}
+
+void ControllerModel::update_derived(const Vec6* target_twist) {
+  target_pose_ = kinematics_.forward(state_.target.q_rad);
+  const math::Pose actual_pose = kinematics_.forward(state_.actual.q_rad);
+  state_.tcp_pose_target = math::to_ur_pose_near(target_pose_, state_.tcp_pose_target);
+  state_.tcp_pose_actual = math::to_ur_pose_near(actual_pose, state_.tcp_pose_actual);
+  state_.tcp_speed_target = target_twist != nullptr
+                                ? as_array(*target_twist)
+                                : tcp_twist(kinematics_, state_.target.q_rad, state_.target.qd_radps);
+  state_.tcp_speed_actual = tcp_twist(kinematics_, state_.actual.q_rad, state_.actual.qd_radps);
+
+  JointMode joint_mode = JointMode::running;
+  if (state_.robot_mode == RobotMode::power_off) joint_mode = JointMode::power_off;
+  if (state_.robot_mode == RobotMode::idle) joint_mode = JointMode::idle;
+  state_.joint_modes.fill(joint_mode);
+  state_.safety_status = state_.safety_mode;
+  state_.protective_stopped = state_.safety_mode == SafetyMode::protective_stop;
+}
+
+double ControllerModel::next_gaussian() {
+  // Box–Muller on our own generator, so the noise is the same bits on every standard library.
+  constexpr double kUnit = 1.0 / 9007199254740992.0;  // 2^-53
+  const double u1 = (static_cast<double>(splitmix64(rng_state_) >> 11U) + 1.0) * kUnit;
+  const double u2 = static_cast<double>(splitmix64(rng_state_) >> 11U) * kUnit;
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * math::kPi * u2);
+}
+
+// --- Dashboard and safety ----------------------------------------------------------------------
+
+bool ControllerModel::motion_allowed() const {
+  return state_.robot_mode == RobotMode::running && state_.safety_mode == SafetyMode::normal;
+}
+
+bool ControllerModel::power_on() {
+  if (state_.robot_mode != RobotMode::power_off) return false;
+  state_.robot_mode = RobotMode::idle;
+  update_derived();
+  return true;
+}
+
+bool ControllerModel::power_off() {
+  if (state_.robot_mode == RobotMode::power_off) return false;
+  generator_ = std::monostate{};
+  pending_ = std::monostate{};
+  motion_returned_ = true;
+  state_.target.qd_radps = {};
+  state_.target.qdd_radps2 = {};
+  state_.robot_mode = RobotMode::power_off;
+  set_program_running(false);
+  update_derived();
+  return true;
+}
+
+bool ControllerModel::release_brakes() {
+  if (state_.robot_mode != RobotMode::idle) return false;
+  state_.robot_mode = RobotMode::running;
+  update_derived();
+  return true;
+}
+
+void ControllerModel::trigger_protective_stop(ProtectiveStopCause cause, int joint, double value) {
+  generator_ = std::monostate{};
+  pending_ = std::monostate{};
+  motion_returned_ = true;
+  state_.safety_mode = SafetyMode::protective_stop;
+  set_program_running(false);
+  push_event({ModelEventKind::protective_stop, cause, joint, value, state_.time_s});
+}
+
+bool ControllerModel::unlock_protective_stop() {
+  if (state_.safety_mode != SafetyMode::protective_stop) return false;
+  state_.safety_mode = SafetyMode::normal;
+  update_derived();
+  return true;
+}
+
+void ControllerModel::set_program_running(bool running) {
+  set_program_state(running ? ProgramState::running : ProgramState::stopped);
+}
+
+void ControllerModel::set_program_state(ProgramState program_state) {
+  state_.program_state = program_state;
+  state_.program_running = program_state == ProgramState::running;
+}
+
+bool ControllerModel::moving() const {
+  const double threshold = config_.policy.standstill_speed_radps;
+  return std::any_of(state_.target.qd_radps.begin(), state_.target.qd_radps.end(),
+                     [threshold](double qd) { return std::abs(qd) > threshold; });
+}
+
+void ControllerModel::decelerate_to_rest() {
+  if (auto* servo = std::get_if<ServoGenerator>(&generator_); servo != nullptr &&
+                                                              config_.policy.servo_continues_across_scripts) {
+    interrupted_servo_ = *servo;
+  }
+  pending_ = std::monostate{};
+  motion_returned_ = true;
+  if (!motion_allowed()) return;
+  if (moving()) {
+    begin_stop(stop_space_, stop_a_, stop_a_rot_);
+  } else {
+    generator_ = std::monostate{};
+  }
+}
+
+void ControllerModel::program_ended(ProgramEnd /*end*/, const ScriptError* /*error*/) {
+  // Finished or failed, the rule is the same: whatever still moves decelerates to rest.
+  set_program_running(false);
+  decelerate_to_rest();
+}
+
+void ControllerModel::text_message(std::string_view text) {
+  if (text_sink_ != nullptr) text_sink_(text_context_, text);
+}
+
+// --- Motion starts -----------------------------------------------------------------------------
+
+bool ControllerModel::accept_motion() {
+  if (motion_allowed()) return true;
+  push_event({ModelEventKind::motion_refused, ProtectiveStopCause::none, -1, 0.0, state_.time_s});
+  motion_returned_ = true;
+  return false;
+}
+
+void ControllerModel::remember_stop_rule(MotionSpace space, double a, double a_rot) {
+  const bool usable = a > 0.0 && std::isfinite(a);
+  stop_space_ = usable ? space : MotionSpace::joint;
+  stop_a_ = usable ? a : config_.policy.fallback_stop_decel_radps2;
+  stop_a_rot_ = (a_rot > 0.0 && std::isfinite(a_rot)) ? a_rot : stop_a_;
+}
+
+void ControllerModel::begin_stop(MotionSpace space, double a, double a_rot) {
+  if (!(a > 0.0)) {
+    space = MotionSpace::joint;
+    a = config_.policy.fallback_stop_decel_radps2;
+  }
+  if (!(a_rot > 0.0)) a_rot = a;
+  if (space == MotionSpace::cartesian) {
+    const Vec6 twist = as_vec(state_.tcp_speed_target);
+    generator_ = CartesianVelocityGenerator(target_pose_, twist,
+                                            Vec6::Zero(), a, a_rot, -1.0);
+  } else {
+    generator_ = JointVelocityGenerator(state_.target, JointVector{}, a, -1.0);
+  }
+}
+
+void ControllerModel::start_move_now(const PendingMove& move) {
+  motion_returned_ = false;
+  if (const auto* movej = std::get_if<MovejCommand>(&move)) {
+    generator_ = MovejGenerator(state_.target.q_rad, movej->q_rad, movej->a_radps2, movej->v_radps,
+                                movej->t_s);
+  } else if (const auto* movel = std::get_if<MovelCommand>(&move)) {
+    const math::Pose goal = math::from_ur_pose(movel->pose);
+    if (!kinematics_.inverse_nearest(goal, state_.target.q_rad)) {
+      push_event({ModelEventKind::unreachable, ProtectiveStopCause::none, -1, 0.0, state_.time_s});
+      generator_ = std::monostate{};
+      motion_returned_ = true;
+      return;
+    }
+    generator_ = MovelGenerator(target_pose_, goal,
+                                movel->a_mps2, movel->v_mps, movel->t_s);
+  }
+}
+
+void ControllerModel::start_movej(const MovejCommand& command) {
+  if (!accept_motion()) return;
+  remember_stop_rule(MotionSpace::joint, command.a_radps2, 0.0);
+  if (moving() && config_.policy.move_interrupt == MotionPolicy::MoveInterrupt::decelerate_first) {
+    begin_stop(MotionSpace::joint, command.a_radps2, 0.0);
+    pending_ = command;
+    motion_returned_ = false;
+    return;
+  }
+  pending_ = std::monostate{};
+  start_move_now(command);
+}
+
+void ControllerModel::start_movel(const MovelCommand& command) {
+  if (!accept_motion()) return;
+  remember_stop_rule(MotionSpace::cartesian, command.a_mps2, command.a_mps2);
+  if (moving() && config_.policy.move_interrupt == MotionPolicy::MoveInterrupt::decelerate_first) {
+    begin_stop(MotionSpace::cartesian, command.a_mps2, command.a_mps2);
+    pending_ = command;
+    motion_returned_ = false;
+    return;
+  }
+  pending_ = std::monostate{};
+  start_move_now(command);
+}
+
+void ControllerModel::start_speedj(const SpeedjCommand& command) {
+  if (!accept_motion()) return;
+  remember_stop_rule(MotionSpace::joint, command.a_radps2, 0.0);
+  JointState start = state_.target;
+  if (!config_.policy.speed_ramps_from_current) start.qd_radps = {};
+  pending_ = std::monostate{};
+  generator_ = JointVelocityGenerator(start, command.qd_radps, command.a_radps2,
+                                      command.t_s ? *command.t_s : -1.0);
+  motion_returned_ = false;
+}
+
+void ControllerModel::start_speedl(const SpeedlCommand& command) {
+  if (!accept_motion()) return;
+  remember_stop_rule(MotionSpace::cartesian, command.a_mps2, command.a_rot_radps2);
+  Vec6 start_twist = as_vec(state_.tcp_speed_target);
+  if (!config_.policy.speed_ramps_from_current) start_twist.setZero();
+  pending_ = std::monostate{};
+  generator_ = CartesianVelocityGenerator(target_pose_, start_twist,
+                                          Eigen::Map<const Vec6>(command.xd.data()),
+                                          command.a_mps2, command.a_rot_radps2,
+                                          command.t_s ? *command.t_s : -1.0);
+  motion_returned_ = false;
+}
+
+void ControllerModel::start_servoj(const ServojCommand& command) {
+  if (!accept_motion()) return;
+  remember_stop_rule(MotionSpace::joint, 0.0, 0.0);
+  pending_ = std::monostate{};
+  if (interrupted_servo_) {
+    generator_ = *interrupted_servo_;  // the previous script's servoj, aborted this cycle
+    interrupted_servo_.reset();
+  }
+  if (auto* servo = std::get_if<ServoGenerator>(&generator_)) {
+    servo->update(command.q_rad, command.t_s, command.lookahead_time_s, command.gain);
+  } else {
+    generator_ = ServoGenerator(state_.target, command.q_rad, command.t_s,
+                                command.lookahead_time_s, command.gain);
+  }
+  motion_returned_ = false;
+}
+
+void ControllerModel::start_stopj(const StopjCommand& command) {
+  if (!motion_allowed()) {
+    motion_returned_ = true;
+    return;
+  }
+  remember_stop_rule(MotionSpace::joint, command.a_radps2, 0.0);
+  pending_ = std::monostate{};
+  begin_stop(MotionSpace::joint, command.a_radps2, 0.0);
+  motion_returned_ = false;
+}
+
+void ControllerModel::start_stopl(const StoplCommand& command) {
+  if (!motion_allowed()) {
+    motion_returned_ = true;
+    return;
+  }
+  remember_stop_rule(MotionSpace::cartesian, command.a_mps2, command.a_rot_radps2);
+  pending_ = std::monostate{};
+  begin_stop(MotionSpace::cartesian, command.a_mps2, command.a_rot_radps2);
+  motion_returned_ = false;
+}
+
+}  // namespace urteleop::sim

@@ -1,0 +1,264 @@
+#include "urteleop/sim/server/server_config.hpp"
+
+#include "urteleop/config/yaml_reader.hpp"
+#include "urteleop/kinematics/model.hpp"
+
+#include <asio/ip/address.hpp>
+
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <system_error>
+
+namespace urteleop::sim {
+
+std::uint16_t& ServerPorts::operator[](ServerPort port) {
+  switch (port) {
+    case ServerPort::dashboard: return dashboard;
+    case ServerPort::primary: return primary;
+    case ServerPort::secondary: return secondary;
+    case ServerPort::realtime: return realtime;
+    case ServerPort::rtde: break;
+  }
+  return rtde;
+}
+
+std::uint16_t ServerPorts::operator[](ServerPort port) const {
+  return const_cast<ServerPorts&>(*this)[port];
+}
+
+namespace {
+
+// The configuration reader (file:line and dotted key in every error) with what the server's
+// keys add: probabilities, unsigned counts up to 2^64 − 1, and a handler table per mapping.
+class Reader : public config::YamlReader {
+ public:
+  using config::YamlReader::YamlReader;
+
+  double probability(const YAML::Node& node, const std::string& key) const {
+    const double value = number(node, key);
+    if (value < 0 || value > 1) fail(node, key, "must be in [0, 1], got " + node.Scalar());
+    return value;
+  }
+
+  std::uint64_t integer(const YAML::Node& node, const std::string& key, std::uint64_t max) const {
+    if (!node.IsScalar()) fail(node, key, "expected a whole number");
+    const std::string& text = node.Scalar();
+    std::uint64_t value = 0;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (error == std::errc::result_out_of_range) fail(node, key, "must be at most " + std::to_string(max) + ", got " + text);
+    if (error != std::errc{} || end != text.data() + text.size()) {
+      fail(node, key, "expected a whole number >= 0, got '" + text + "'");
+    }
+    if (value > max) fail(node, key, "must be at most " + std::to_string(max) + ", got " + text);
+    return value;
+  }
+
+  /// A number in [0, max]: seconds of a fault or delay, a noise level.
+  double in_range(const YAML::Node& node, const std::string& key, double max, const char* unit) const {
+    const double value = number(node, key);
+    if (!(value >= 0.0 && value <= max)) {
+      std::ostringstream limit;
+      limit << max;
+      fail(node, key, "must be in [0, " + limit.str() + "]" + unit + ", got " + node.Scalar());
+    }
+    return value;
+  }
+
+  using Handler = std::function<void(const YAML::Node&, const std::string&)>;
+
+  void mapping(const YAML::Node& node, const std::string& prefix,
+               const std::map<std::string, Handler>& handlers) const {
+    if (!node.IsMap()) fail(node, prefix.empty() ? "document" : prefix, "expected a mapping of keys");
+    for (const auto& entry : node) {
+      const std::string name = entry.first.Scalar();
+      const std::string key = prefix.empty() ? name : prefix + "." + name;
+      const auto handler = handlers.find(name);
+      if (handler == handlers.end()) fail(entry.first, key, "unknown key");
+      if (entry.second.IsNull()) fail(entry.first, key, "has no value");
+      handler->second(entry.second, key);
+    }
+  }
+};
+
+/// Empty when every joint angle is finite and within the model's limits, else which is not.
+std::string check_initial_q(const SimControllerConfig& controller) {
+  const kinematics::RobotModel& m = kinematics::model(controller.model);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double q = controller.initial_q_rad[i];
+    if (!(q >= m.q_min_rad[i] && q <= m.q_max_rad[i])) {
+      std::ostringstream out;
+      out << "joint " << i + 1 << " is " << q << " rad, outside the " << m.name << "'s limits ["
+          << m.q_min_rad[i] << ", " << m.q_max_rad[i] << "]";
+      return out.str();
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+ServerConfig parse_server_config(const std::string& yaml_text, const std::string& source_name,
+                                 ServerConfig base) {
+  const YAML::Node root = Reader::load_text(yaml_text, source_name);
+  if (root.IsNull()) return base;  // an empty file changes nothing
+  const Reader in{source_name};
+  ServerConfig& c = base;
+  YAML::Node initial_q_node{};  // checked against the model's limits once the model is known
+  FaultPlan& f = c.faults;
+
+  const std::map<std::string, Reader::Handler> port_keys = [&] {
+    std::map<std::string, Reader::Handler> keys;
+    for (std::uint8_t i = 0; i < kServerPortCount; ++i) {
+      const auto port = static_cast<ServerPort>(i);
+      keys[to_string(port)] = [&c, &in, port](const YAML::Node& n, const std::string& k) {
+        c.ports[port] = static_cast<std::uint16_t>(in.integer(n, k, 65535));
+      };
+    }
+    return keys;
+  }();
+
+  const std::map<std::string, Reader::Handler> fault_keys{
+      {"script_latency", [&](auto& n, auto& k) {
+         f.script_start_latency_s = in.in_range(n, k, kMaxScriptLatency_s, " s");
+       }},
+      {"drop_probability", [&](auto& n, auto& k) { f.drop_state.probability = in.probability(n, k); }},
+      {"drop_every", [&](auto& n, auto& k) {
+         f.drop_state.every_n = static_cast<std::uint32_t>(in.integer(n, k, kMaxFaultEveryN));
+       }},
+      {"delay_probability", [&](auto& n, auto& k) { f.delay_state.probability = in.probability(n, k); }},
+      {"delay_every", [&](auto& n, auto& k) {
+         f.delay_state.every_n = static_cast<std::uint32_t>(in.integer(n, k, kMaxFaultEveryN));
+       }},
+      {"delay", [&](auto& n, auto& k) { f.delay_s = in.in_range(n, k, kMaxPacketDelay_s, " s"); }},
+      {"seed", [&](auto& n, auto& k) {
+         f.seed = in.integer(n, k, std::numeric_limits<std::uint64_t>::max());
+       }},
+      {"disconnect_at", [&](auto& n, auto& k) { f.disconnect_at_s = in.in_range(n, k, kMaxFaultTime_s, " s"); }},
+      {"disconnect_ports", [&](const YAML::Node& n, const std::string& k) {
+         if (!n.IsSequence() || n.size() == 0) in.fail(n, k, "expected a list of port names");
+         std::uint8_t mask = 0;
+         for (const auto& item : n) {
+           const auto port = parse_server_port(in.text(item, k));
+           if (!port) {
+             in.fail(item, k, "unknown port '" + item.Scalar() +
+                                  "' (dashboard, primary, secondary, realtime, rtde)");
+           }
+           mask = static_cast<std::uint8_t>(mask | port_bit(*port));
+         }
+         f.disconnect_ports = mask;
+       }},
+      {"protective_stop_at", [&](auto& n, auto& k) {
+         f.protective_stop_at_s = in.in_range(n, k, kMaxFaultTime_s, " s");
+       }},
+  };
+
+  const std::map<std::string, Reader::Handler> top_keys{
+      {"model", [&](auto& n, auto& k) {
+         const auto model = kinematics::parse_model(in.text(n, k));
+         if (!model) in.fail(n, k, "unknown model '" + n.Scalar() + "'");
+         c.controller.model = *model;
+       }},
+      {"series", [&](auto& n, auto& k) {
+         const std::string s = in.text(n, k);
+         if (s == "cb3") {
+           c.controller.series = ControllerSeries::cb3;
+         } else if (s == "e" || s == "e-series" || s == "e_series") {
+           c.controller.series = ControllerSeries::e_series;
+         } else {
+           in.fail(n, k, "expected cb3 or e, got '" + s + "'");
+         }
+       }},
+      {"host", [&](auto& n, auto& k) {
+         // A file alone never exposes the simulator on a network: only --host can.
+         c.host = in.text(n, k);
+         if (const std::string problem = check_host(c.host, false); !problem.empty()) in.fail(n, k, problem);
+       }},
+      {"ports", [&](auto& n, auto& k) { in.mapping(n, k, port_keys); }},
+      {"initial_q", [&](const YAML::Node& n, const std::string& k) {
+         if (!n.IsSequence() || n.size() != 6) in.fail(n, k, "expected a list of 6 joint angles (rad)");
+         for (std::size_t i = 0; i < 6; ++i) c.controller.initial_q_rad[i] = in.number(n[i], k);
+         initial_q_node = n;
+       }},
+      {"initial_robot_mode", [&](auto& n, auto& k) {
+         const std::string s = in.text(n, k);
+         if (s == "running") {
+           c.controller.initial_robot_mode = RobotMode::running;
+         } else if (s == "idle") {
+           c.controller.initial_robot_mode = RobotMode::idle;
+         } else if (s == "power_off") {
+           c.controller.initial_robot_mode = RobotMode::power_off;
+         } else {
+           in.fail(n, k, "expected running, idle or power_off, got '" + s + "'");
+         }
+       }},
+      {"servo_lag", [&](auto& n, auto& k) { c.controller.servo_lag_s = in.in_range(n, k, kMaxServoLag_s, " s"); }},
+      {"encoder_noise", [&](auto& n, auto& k) {
+         c.controller.encoder_noise_rad = in.in_range(n, k, kMaxEncoderNoise_rad, " rad");
+       }},
+      {"seed", [&](auto& n, auto& k) {
+         c.controller.seed = in.integer(n, k, std::numeric_limits<std::uint64_t>::max());
+       }},
+      {"client_buffer_bytes", [&](auto& n, auto& k) {
+         c.client_buffer_bytes = in.integer(n, k, 1U << 30U);
+         if (c.client_buffer_bytes < 4096) in.fail(n, k, "must be at least 4096");
+       }},
+      {"client_stall_timeout", [&](auto& n, auto& k) {
+         c.client_stall_timeout_s = in.in_range(n, k, kMaxClientStallTimeout_s, " s");
+         if (c.client_stall_timeout_s <= 0) in.fail(n, k, "must be > 0");
+       }},
+      {"unlock_delay", [&](auto& n, auto& k) { c.unlock_delay_s = in.in_range(n, k, kMaxUnlockDelay_s, " s"); }},
+      {"faults", [&](auto& n, auto& k) { in.mapping(n, k, fault_keys); }},
+  };
+  in.mapping(root, "", top_keys);
+  if (initial_q_node.IsDefined()) {
+    if (const std::string problem = check_initial_q(c.controller); !problem.empty()) {
+      in.fail(initial_q_node, "initial_q", problem);
+    }
+  }
+  return base;
+}
+
+ServerConfig load_server_config(const std::filesystem::path& file, ServerConfig base) {
+  return parse_server_config(Reader::read_file(file), file.string(), std::move(base));
+}
+
+std::string check_host(const std::string& host, bool allow_non_loopback) {
+  if (host.empty()) return "must not be empty";
+  if (host == "localhost") return {};
+  asio::error_code error;
+  const asio::ip::address address = asio::ip::make_address(host, error);
+  if (error) return "'" + host + "' is not a numeric IPv4 or IPv6 address (names other than localhost are not resolved)";
+  if (!address.is_loopback() && !allow_non_loopback) {
+    return "'" + host + "' is not a loopback address; only --host on the command line can bind it";
+  }
+  return {};
+}
+
+std::string validate(const ServerConfig& config) {
+  if (const std::string problem = check_host(config.host, config.allow_non_loopback); !problem.empty()) {
+    return "host: " + problem;
+  }
+  if (const std::string problem = check_initial_q(config.controller); !problem.empty()) {
+    return "initial_q: " + problem;
+  }
+  if (config.client_buffer_bytes < 4096) return "client_buffer_bytes: must be at least 4096";
+  if (!(config.client_stall_timeout_s > 0 && config.client_stall_timeout_s <= kMaxClientStallTimeout_s)) {
+    return "client_stall_timeout: must be in (0, 3600] s";
+  }
+  if (!(config.unlock_delay_s >= 0 && config.unlock_delay_s <= kMaxUnlockDelay_s)) {
+    return "unlock_delay: must be in [0, 3600] s";
+  }
+  if (!(config.controller.servo_lag_s >= 0 && config.controller.servo_lag_s <= kMaxServoLag_s)) {
+    return "servo_lag: must be in [0, 1] s";
+  }
+  if (!(config.controller.encoder_noise_rad >= 0 && config.controller.encoder_noise_rad <= kMaxEncoderNoise_rad)) {
+    return "encoder_noise: must be in [0, 0.1] rad";
+  }
+  return validate(config.faults);
+}
+
+}  // namespace urteleop::sim

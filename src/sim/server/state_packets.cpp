@@ -1,0 +1,151 @@
+// The state packets the simulator sends, shared by SimServer and InProcessLink (state_packets.hpp).
+
+#include "state_packets.hpp"
+
+#include "urteleop/kinematics/model.hpp"
+#include "urteleop/ur/primary.hpp"
+
+#include <cmath>
+
+namespace urteleop::sim::detail {
+
+ur::RealtimeState realtime_state_of(const ControllerState& s) {
+  ur::RealtimeState r{};
+  r.time_s = s.time_s;
+  r.q_target = s.target.q_rad;
+  r.qd_target = s.target.qd_radps;
+  r.qdd_target = s.target.qdd_radps2;
+  r.current_target_A = s.current_target_A;
+  r.moment_target_Nm = s.moment_target_Nm;
+  r.q_actual = s.actual.q_rad;
+  r.qd_actual = s.actual.qd_radps;
+  r.current_actual_A = s.current_actual_A;
+  r.current_control = s.current_control_A;
+  r.tcp_pose_actual = s.tcp_pose_actual;
+  r.tcp_speed_actual = s.tcp_speed_actual;
+  r.tcp_force = s.tcp_force;
+  r.tcp_pose_target = s.tcp_pose_target;
+  r.tcp_speed_target = s.tcp_speed_target;
+  r.digital_input_bits = s.digital_inputs;
+  r.motor_temperatures_C = s.motor_temperature_C;
+  r.controller_timer = s.time_s;
+  r.robot_mode = s.robot_mode;
+  for (std::size_t i = 0; i < 6; ++i) {
+    r.joint_modes[i] = static_cast<ur::JointMode>(static_cast<int>(s.joint_modes[i]));
+  }
+  r.safety_mode = s.safety_mode;
+  r.tool_accelerometer = s.tool_accelerometer_mps2;
+  r.speed_scaling = s.speed_scaling;
+  r.linear_momentum_norm = s.linear_momentum_norm;
+  r.v_main_V = s.main_voltage_V;
+  r.v_robot_V = s.robot_voltage_V;
+  r.i_robot_A = s.robot_current_A;
+  r.v_actual_V = s.joint_voltage_V;
+  r.digital_outputs = s.digital_outputs;
+  r.program_state = static_cast<ur::ProgramState>(static_cast<int>(s.program_state));
+  r.elbow_position_m = s.elbow_position_m;
+  r.elbow_velocity_mps = s.elbow_velocity_mps;
+  r.safety_status = static_cast<double>(static_cast<int>(s.safety_status));
+  return r;
+}
+
+namespace {
+
+std::uint64_t milliseconds(double time_s) { return static_cast<std::uint64_t>(time_s * 1000.0 + 0.5); }
+
+// Robot type numbers as the configuration data carries them (the UR5e capture has type 1,
+// subtype 3 and controller box 4).
+std::int32_t robot_type_of(kinematics::ModelId id) {
+  switch (id) {
+    case kinematics::ModelId::ur5:
+    case kinematics::ModelId::ur5e: return 1;
+    case kinematics::ModelId::ur10:
+    case kinematics::ModelId::ur10e: return 2;
+    case kinematics::ModelId::ur3:
+    case kinematics::ModelId::ur3e: return 3;
+    case kinematics::ModelId::ur16e: return 4;
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_robot_state_of(const ControllerState& s, const SimControllerConfig& config,
+                                                bool first) {
+  ur::RobotStatePacket out{};
+  ur::RobotModeData& mode = out.robot_mode_data.emplace();
+  mode.timestamp = milliseconds(s.time_s);
+  mode.real_robot_connected = true;
+  mode.real_robot_enabled = true;
+  mode.power_on = s.robot_mode == RobotMode::idle || s.robot_mode == RobotMode::running ||
+                  s.robot_mode == RobotMode::power_on;
+  mode.protective_stopped = s.protective_stopped;
+  mode.program_running = s.program_running;
+  mode.program_paused = s.program_state == ProgramState::paused;
+  mode.robot_mode = static_cast<std::int8_t>(s.robot_mode);
+  mode.target_speed_fraction = s.target_speed_fraction;
+  mode.speed_scaling = s.speed_scaling;
+  mode.target_speed_fraction_limit = 1.0;
+
+  ur::JointData& joints = out.joint_data.emplace();
+  joints.q_actual = s.actual.q_rad;
+  joints.q_target = s.target.q_rad;
+  joints.qd_actual = s.actual.qd_radps;
+  for (std::size_t i = 0; i < 6; ++i) {
+    joints.current_A[i] = static_cast<float>(s.current_actual_A[i]);
+    joints.voltage_V[i] = static_cast<float>(s.joint_voltage_V[i]);
+    joints.motor_temperature_C[i] = static_cast<float>(s.motor_temperature_C[i]);
+    joints.micro_temperature_C[i] = static_cast<float>(s.motor_temperature_C[i]);
+    joints.joint_mode[i] = static_cast<std::uint8_t>(static_cast<int>(s.joint_modes[i]));
+  }
+
+  ur::CartesianInfo& cartesian = out.cartesian_info.emplace();
+  cartesian.tcp_pose = s.tcp_pose_actual;
+  const math::UrPoseVector offset = math::to_ur_pose(config.tcp_offset);
+  cartesian.tcp_offset = offset;
+
+  ur::ToolData& tool = out.tool_data.emplace();
+  tool.tool_voltage_48V = 24.0F;
+  tool.tool_temperature_C = 30.0F;
+  tool.tool_mode = 253;  // running
+
+  if (first) {
+    const kinematics::RobotModel& model = kinematics::model(config.model);
+    ur::KinematicsInfo& kin = out.kinematics_info.emplace();
+    kin.checksum.fill(0xFFFFFFFFU);  // as the capture: no calibration checksum
+    kin.dh_a = model.dh.a_m;
+    kin.dh_d = model.dh.d_m;
+    kin.dh_alpha = model.dh.alpha_rad;
+
+    ur::ConfigurationData& cfg = out.configuration_data.emplace();
+    cfg.joint_min_rad = model.q_min_rad;
+    cfg.joint_max_rad = model.q_max_rad;
+    for (std::size_t i = 0; i < 6; ++i) {
+      // A joint without end (UR3 wrist 3) is reported with the controller's wide limit.
+      if (!std::isfinite(cfg.joint_min_rad[i])) cfg.joint_min_rad[i] = -1e10;
+      if (!std::isfinite(cfg.joint_max_rad[i])) cfg.joint_max_rad[i] = 1e10;
+    }
+    cfg.joint_max_speed_radps = model.qd_max_radps;
+    cfg.joint_max_acceleration_radps2.fill(40.0);
+    cfg.v_joint_default = 1.0471975511965976;
+    cfg.a_joint_default = 1.3962634015954636;
+    cfg.v_tool_default = 0.25;
+    cfg.a_tool_default = 1.2;
+    cfg.eq_radius_m = 0.25;
+    cfg.dh_a = model.dh.a_m;
+    cfg.dh_d = model.dh.d_m;
+    cfg.dh_alpha = model.dh.alpha_rad;
+    const bool e_series = config.series == ControllerSeries::e_series;
+    cfg.masterboard_version = e_series ? 6 : 3;
+    cfg.controller_box_type = e_series ? 4 : 3;
+    cfg.robot_type = robot_type_of(config.model);
+    cfg.robot_subtype = e_series ? 3 : 2;
+  }
+
+  std::vector<std::uint8_t> bytes(2048);
+  const auto written = ur::encode_robot_state(out, ur::PrimaryVersion::v3_5_plus, bytes);
+  bytes.resize(written.ok() ? *written : 0);
+  return bytes;
+}
+
+}  // namespace urteleop::sim::detail
