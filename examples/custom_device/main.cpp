@@ -5,7 +5,7 @@
 //   custom_device [SECONDS]
 #include <urteleop/device/input_device.hpp>
 #include <urteleop/kinematics/kinematics.hpp>
-#include <urteleop/sim/server.hpp>
+#include <urteleop/sim/server/server.hpp>
 #include <urteleop/teleop/realtime_session.hpp>
 #include <urteleop/ur/robot_client.hpp>
 

@@ -4,7 +4,7 @@
 //   speedl_stream [--sim]                              the simulator, in this process, on loopback
 //
 // With a real arm: clear the space around it first. It moves 2 cm up along the base z axis.
-#include <urteleop/sim/server.hpp>
+#include <urteleop/sim/server/server.hpp>
 #include <urteleop/ur/command.hpp>
 #include <urteleop/ur/robot_client.hpp>
 
