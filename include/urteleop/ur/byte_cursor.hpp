@@ -74,6 +74,42 @@ template <typename T>
 inline constexpr bool kWireScalar =
     std::is_arithmetic_v<T> || std::is_enum_v<T>;
 
+// Unsigned integer of the same size as T (bool, enums and floating point travel as their bits).
+template <typename T>
+using WireRaw = std::conditional_t<sizeof(T) == 1, std::uint8_t,
+                std::conditional_t<sizeof(T) == 2, std::uint16_t,
+                std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>>;
+
+// std::byteswap is C++23; the builtins compile to one instruction (bswap / rol / movbe).
+template <typename U>
+constexpr U byte_swap(U x) {
+  static_assert(std::is_unsigned_v<U>);
+  if constexpr (sizeof(U) == 1) {
+    return x;
+  } else if constexpr (sizeof(U) == 2) {
+    return __builtin_bswap16(x);
+  } else if constexpr (sizeof(U) == 4) {
+    return __builtin_bswap32(x);
+  } else {
+    static_assert(sizeof(U) == 8);
+    return __builtin_bswap64(x);
+  }
+}
+
+static_assert(std::endian::native == std::endian::little || std::endian::native == std::endian::big,
+              "mixed-endian hosts are not supported");
+
+// Host order <-> big-endian (a no-op on big-endian hosts).
+template <typename U>
+constexpr U big_endian_to_host(U x) {
+  if constexpr (std::endian::native == std::endian::big) {
+    return x;
+  } else {
+    return byte_swap(x);
+  }
+}
+
+// One unaligned load of sizeof(T) bytes and a byte swap: no per-byte loop.
 template <typename T>
 T load_big_endian(const std::uint8_t* p) {
   if constexpr (std::is_same_v<T, bool>) {
@@ -81,13 +117,19 @@ T load_big_endian(const std::uint8_t* p) {
   } else if constexpr (std::is_enum_v<T>) {
     return static_cast<T>(load_big_endian<std::underlying_type_t<T>>(p));
   } else {
-    using Raw = std::conditional_t<sizeof(T) == 1, std::uint8_t,
-                std::conditional_t<sizeof(T) == 2, std::uint16_t,
-                std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>>;
-    Raw raw = 0;
-    for (std::size_t i = 0; i < sizeof(T); ++i) raw = static_cast<Raw>((raw << 8U) | p[i]);
-    return std::bit_cast<T>(raw);
+    WireRaw<T> raw;
+    std::memcpy(&raw, p, sizeof raw);
+    return std::bit_cast<T>(big_endian_to_host(raw));
   }
+}
+
+// N consecutive values, unrolled: g++ -O2 keeps even a loop of six, and its counter and branch
+// cost as much as the loads.
+template <typename T, std::size_t N>
+void load_big_endian_array(const std::uint8_t* p, std::array<T, N>& out) {
+  [&]<std::size_t... K>(std::index_sequence<K...>) {
+    ((out[K] = load_big_endian<T>(p + K * sizeof(T))), ...);
+  }(std::make_index_sequence<N>{});
 }
 
 template <typename T>
@@ -97,14 +139,8 @@ void store_big_endian(std::uint8_t* p, T value) {
   } else if constexpr (std::is_enum_v<T>) {
     store_big_endian(p, static_cast<std::underlying_type_t<T>>(value));
   } else {
-    using Raw = std::conditional_t<sizeof(T) == 1, std::uint8_t,
-                std::conditional_t<sizeof(T) == 2, std::uint16_t,
-                std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>>;
-    auto raw = std::bit_cast<Raw>(value);
-    for (std::size_t i = sizeof(T); i-- > 0;) {
-      p[i] = static_cast<std::uint8_t>(raw & 0xFFU);
-      raw = static_cast<Raw>(raw >> 8U);
-    }
+    const auto raw = big_endian_to_host(std::bit_cast<WireRaw<T>>(value));
+    std::memcpy(p, &raw, sizeof raw);
   }
 }
 }  // namespace detail
@@ -150,10 +186,8 @@ class ByteReader {
       out = {};
       return;
     }
-    for (T& v : out) {
-      v = detail::load_big_endian<T>(bytes_.data() + pos_);
-      pos_ += sizeof(T);
-    }
+    detail::load_big_endian_array(bytes_.data() + pos_, out);
+    pos_ += sizeof(T) * N;
   }
 
   template <typename T, std::size_t N>
