@@ -1,5 +1,6 @@
 // Wire codecs and URScript formatting: time per call and heap allocations per call (global
 // operator new replaced in this executable; the counter must read 0 on the realtime path).
+// Each decoder has a *Floor twin on the same bytes: what merely moving the packet costs.
 
 #include "urteleop/ur/primary.hpp"
 #include "urteleop/ur/realtime.hpp"
@@ -8,7 +9,12 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
+#include <bit>
+#include <cstdint>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -53,6 +59,32 @@ class AllocationCounter {
   std::size_t start_;
 };
 
+// The memory floor of a decode: every whole 8-byte value of the packet loaded, byte-swapped
+// and stored into a plain array, no field logic, no checks. Out of line like the decoders.
+constexpr std::size_t kFloorCapacity = 65536 / 8;
+using FloorArray = std::array<std::uint64_t, kFloorCapacity>;
+
+[[gnu::noinline]] void floor_decode(Bytes packet, FloorArray& out) {
+  const std::size_t n = std::min(packet.size() / 8, out.size());
+  const std::uint8_t* p = packet.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t raw;
+    std::memcpy(&raw, p + 8 * i, sizeof raw);
+    out[i] = std::endian::native == std::endian::little ? __builtin_bswap64(raw) : raw;
+  }
+}
+
+void run_floor(benchmark::State& state, Bytes packet) {
+  auto out = std::make_unique<FloorArray>();
+  AllocationCounter count{state};
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(packet.data());
+    floor_decode(packet, *out);
+    benchmark::DoNotOptimize(out.get());
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * packet.size()));
+}
+
 std::vector<std::uint8_t> realtime_packet(RealtimeLayout layout) {
   RealtimeState s;
   for (std::size_t i = 0; i < 6; ++i) {
@@ -86,6 +118,17 @@ BENCHMARK(BM_RealtimeDecode)
     ->Arg(static_cast<int>(RealtimeLayout::v5_later))
     ->Arg(static_cast<int>(RealtimeLayout::v1_8));
 
+void BM_RealtimeDecodeFloor(benchmark::State& state) {
+  const auto layout = static_cast<RealtimeLayout>(state.range(0));
+  const auto bytes = realtime_packet(layout);
+  run_floor(state, bytes);
+  state.SetLabel(std::string(to_string(layout)));
+}
+BENCHMARK(BM_RealtimeDecodeFloor)
+    ->Arg(static_cast<int>(RealtimeLayout::v3_5))
+    ->Arg(static_cast<int>(RealtimeLayout::v5_later))
+    ->Arg(static_cast<int>(RealtimeLayout::v1_8));
+
 void BM_RealtimeEncode(benchmark::State& state) {
   RealtimeState s;
   s.q_actual = {1, 2, 3, 4, 5, 6};
@@ -100,13 +143,16 @@ void BM_RealtimeEncode(benchmark::State& state) {
 }
 BENCHMARK(BM_RealtimeEncode);
 
-void BM_PrimaryRobotStateDecode(benchmark::State& state) {
-  // The shared fixtures sit beside the repository: <repo>/../shared (found from this file).
-  const std::string source = __FILE__;
-  const std::string repo = source.substr(0, source.rfind("/bench/"));
-  std::ifstream in(repo + "/../shared/fixtures/primary/ur5e-ursim-5.8-first-robot-state.bin",
+// The first ROBOT_STATE URSim 5.8 sends (ur5e), from the shared fixtures beside the repository.
+std::vector<std::uint8_t> primary_robot_state_fixture() {
+  std::ifstream in(std::string(URTELEOP_SHARED_FIXTURES) +
+                       "/primary/ur5e-ursim-5.8-first-robot-state.bin",
                    std::ios::binary);
-  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void BM_PrimaryRobotStateDecode(benchmark::State& state) {
+  const std::vector<std::uint8_t> bytes = primary_robot_state_fixture();
   if (bytes.empty()) {
     state.SkipWithError("fixture not found");
     return;
@@ -123,28 +169,57 @@ void BM_PrimaryRobotStateDecode(benchmark::State& state) {
 }
 BENCHMARK(BM_PrimaryRobotStateDecode);
 
-void BM_RtdeDataPackageDecode(benchmark::State& state) {
+void BM_PrimaryRobotStateDecodeFloor(benchmark::State& state) {
+  const std::vector<std::uint8_t> bytes = primary_robot_state_fixture();
+  if (bytes.empty()) {
+    state.SkipWithError("fixture not found");
+    return;
+  }
+  run_floor(state, bytes);
+}
+BENCHMARK(BM_PrimaryRobotStateDecodeFloor);
+
+// A typical client recipe: timestamp, four VECTOR6D, two INT32, one UINT32 (216 bytes).
+struct RtdeFixture {
   RtdeRecipe recipe;
-  recipe.id = 1;
+  std::array<std::uint8_t, 512> bytes{};
+  Bytes packet;
+};
+
+std::unique_ptr<RtdeFixture> rtde_data_package_fixture() {
+  auto f = std::make_unique<RtdeFixture>();
+  f->recipe.id = 1;
   for (RtdeType t : {RtdeType::double_, RtdeType::vector6d, RtdeType::vector6d, RtdeType::vector6d,
                      RtdeType::vector6d, RtdeType::int32, RtdeType::int32, RtdeType::uint32}) {
-    recipe.add(t);
+    f->recipe.add(t);
   }
   auto data = std::make_unique<RtdeDataPackage>();
   data->recipe_id = 1;
-  data->count = recipe.count;
-  std::array<std::uint8_t, 512> bytes{};
-  const auto n = encode_data_package(recipe, *data, kRtdeProtocolV2, bytes);
-  const Bytes packet{bytes.data(), n.ok() ? *n : std::size_t{0}};
+  data->count = f->recipe.count;
+  const auto n = encode_data_package(f->recipe, *data, kRtdeProtocolV2, f->bytes);
+  f->packet = Bytes{f->bytes.data(), n.ok() ? *n : std::size_t{0}};
+  return f;
+}
+
+void BM_RtdeDataPackageDecode(benchmark::State& state) {
+  const auto f = rtde_data_package_fixture();
+  auto data = std::make_unique<RtdeDataPackage>();
   AllocationCounter count{state};
   for (auto _ : state) {
-    benchmark::DoNotOptimize(packet.data());
-    const Status s = decode_data_package(packet, recipe, kRtdeProtocolV2, *data);
+    benchmark::DoNotOptimize(f->packet.data());
+    const Status s = decode_data_package(f->packet, f->recipe, kRtdeProtocolV2, *data);
     benchmark::DoNotOptimize(s);
     benchmark::DoNotOptimize(data.get());
   }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * f->packet.size()));
 }
 BENCHMARK(BM_RtdeDataPackageDecode);
+
+void BM_RtdeDataPackageDecodeFloor(benchmark::State& state) {
+  const auto f = rtde_data_package_fixture();
+  run_floor(state, f->packet);
+}
+BENCHMARK(BM_RtdeDataPackageDecodeFloor);
 
 void BM_FormatSpeedl(benchmark::State& state) {
   Command c = Command::speedl({0.0123456789, -0.25, 0.031415926535, 0.0, 0.001, -0.5}, 0.5, 0.016);
