@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cstring>
+#include <utility>
 
 namespace urteleop::ur {
 namespace {
@@ -28,6 +29,13 @@ constexpr std::array<TypeInfo, 10> kTypes{{
 }};
 
 const TypeInfo& info(RtdeType type) { return kTypes[static_cast<std::size_t>(type)]; }
+
+// Bytes on the wire per type, precomputed: payload_size() runs on every data package.
+constexpr std::array<std::size_t, kTypes.size()> kWireSizes = [] {
+  std::array<std::size_t, kTypes.size()> sizes{};
+  for (std::size_t i = 0; i < kTypes.size(); ++i) sizes[i] = kTypes[i].element_size * kTypes[i].count;
+  return sizes;
+}();
 
 enum Direction : std::uint8_t { kOut = 1, kIn = 2, kBoth = 3 };
 
@@ -180,12 +188,38 @@ Result<std::size_t> encode_message(RtdeMessageType type, MutableBytes out, Body&
 }
 
 // Header check against an expected type; the reader is positioned at the payload.
-Status expect(Bytes packet, RtdeMessageType type, ByteReader& payload) {
-  Bytes body;
-  const auto header = decode_rtde_header(packet, &body);
-  if (!header) return header.error();
-  if (header->type != type) return WireError{"unexpected RTDE message type", 2};
-  payload = ByteReader{body, kRtdeHeaderSize};
+// decode_rtde_header without the Result: inlined into every decoder (a data package is small,
+// so the header is a good part of its cost).
+[[gnu::always_inline]] inline Status read_header(Bytes packet, RtdeHeader& h) {
+  ByteReader r{packet};
+  h.size = r.read<std::uint16_t>();
+  const auto type = r.read<std::uint8_t>();
+  if (!r.ok()) return r.status();
+  if (h.size < kRtdeHeaderSize) return WireError{"RTDE size below 3", 0};
+  if (h.size > packet.size()) return WireError{"RTDE packet truncated (size field past the end)", 0};
+  if (h.size < packet.size()) return WireError{"RTDE size field shorter than the packet", 0};
+  switch (static_cast<RtdeMessageType>(type)) {
+    case RtdeMessageType::request_protocol_version:
+    case RtdeMessageType::get_urcontrol_version:
+    case RtdeMessageType::text_message:
+    case RtdeMessageType::data_package:
+    case RtdeMessageType::setup_outputs:
+    case RtdeMessageType::setup_inputs:
+    case RtdeMessageType::start:
+    case RtdeMessageType::pause:
+      break;
+    default:
+      return WireError{"unknown RTDE message type", 2};
+  }
+  h.type = static_cast<RtdeMessageType>(type);
+  return {};
+}
+
+[[gnu::always_inline]] inline Status expect(Bytes packet, RtdeMessageType type, ByteReader& payload) {
+  RtdeHeader header;
+  if (Status s = read_header(packet, header); !s) return s;
+  if (header.type != type) return WireError{"unexpected RTDE message type", 2};
+  payload = ByteReader{packet.subspan(kRtdeHeaderSize), kRtdeHeaderSize};
   return {};
 }
 
@@ -220,35 +254,15 @@ std::optional<RtdeType> parse_rtde_type(std::string_view name) {
   return std::nullopt;
 }
 
-std::size_t wire_size(RtdeType type) { return info(type).element_size * info(type).count; }
+std::size_t wire_size(RtdeType type) { return kWireSizes[static_cast<std::size_t>(type)]; }
 std::size_t element_count(RtdeType type) { return info(type).count; }
 
 std::optional<RtdeType> rtde_output_type(std::string_view name) { return variable_type(name, kOut); }
 std::optional<RtdeType> rtde_input_type(std::string_view name) { return variable_type(name, kIn); }
 
 Result<RtdeHeader> decode_rtde_header(Bytes packet, Bytes* payload) {
-  ByteReader r{packet};
   RtdeHeader h;
-  h.size = r.read<std::uint16_t>();
-  const auto type = r.read<std::uint8_t>();
-  if (!r.ok()) return r.error();
-  if (h.size < kRtdeHeaderSize) return WireError{"RTDE size below 3", 0};
-  if (h.size > packet.size()) return WireError{"RTDE packet truncated (size field past the end)", 0};
-  if (h.size < packet.size()) return WireError{"RTDE size field shorter than the packet", 0};
-  switch (static_cast<RtdeMessageType>(type)) {
-    case RtdeMessageType::request_protocol_version:
-    case RtdeMessageType::get_urcontrol_version:
-    case RtdeMessageType::text_message:
-    case RtdeMessageType::data_package:
-    case RtdeMessageType::setup_outputs:
-    case RtdeMessageType::setup_inputs:
-    case RtdeMessageType::start:
-    case RtdeMessageType::pause:
-      break;
-    default:
-      return WireError{"unknown RTDE message type", 2};
-  }
-  h.type = static_cast<RtdeMessageType>(type);
+  if (Status s = read_header(packet, h); !s) return s.error();
   if (payload != nullptr) *payload = packet.subspan(kRtdeHeaderSize);
   return h;
 }
@@ -263,7 +277,7 @@ bool RtdeRecipe::add(RtdeType type) {
 
 std::size_t RtdeRecipe::payload_size() const {
   std::size_t n = 0;
-  for (std::size_t i = 0; i < count; ++i) n += wire_size(types[i]);
+  for (std::size_t i = 0; i < count; ++i) n += kWireSizes[static_cast<std::size_t>(types[i])];
   return n;
 }
 
@@ -324,6 +338,19 @@ std::optional<SetupAnswer> answer_setup(std::string_view names_csv, bool inputs,
 
 // ---- data packages -----------------------------------------------------------------------
 
+namespace {
+// N big-endian values of type Wire into out[0..N), converted to the storage type: one bounds
+// check for all of them, then unrolled loads.
+template <typename Wire, std::size_t N, typename Out>
+void read_values(ByteReader& r, std::array<Out, 6>& out) {
+  const Bytes b = r.take(N * sizeof(Wire));
+  if (b.size() != N * sizeof(Wire)) return;
+  [&]<std::size_t... K>(std::index_sequence<K...>) {
+    ((out[K] = static_cast<Out>(detail::load_big_endian<Wire>(b.data() + K * sizeof(Wire)))), ...);
+  }(std::make_index_sequence<N>{});
+}
+}  // namespace
+
 Status decode_data_package(Bytes packet, const RtdeRecipe& recipe, std::uint16_t protocol,
                            RtdeDataPackage& out) {
   ByteReader r{Bytes{}};
@@ -336,39 +363,33 @@ Status decode_data_package(Bytes packet, const RtdeRecipe& recipe, std::uint16_t
   } else {
     out.recipe_id = recipe.id;
   }
-  if (r.remaining() != recipe.payload_size()) {
-    return WireError{r.remaining() < recipe.payload_size()
+  if (const std::size_t expected = recipe.payload_size(); r.remaining() != expected) {
+    return WireError{r.remaining() < expected
                          ? "data package shorter than its recipe"
                          : "data package longer than its recipe",
                      r.offset()};
   }
+  // The size matched the recipe, so no read below fails; each value is still one checked take.
   for (std::size_t i = 0; i < recipe.count; ++i) {
     RtdeValue& v = out.values[i];
-    const RtdeType type = recipe.types[i];
-    const std::size_t n = element_count(type);
     const std::size_t at = r.offset();
-    for (std::size_t k = 0; k < n; ++k) {
-      switch (type) {
-        case RtdeType::double_:
-        case RtdeType::vector3d:
-        case RtdeType::vector6d:
-          v.real[k] = r.read<double>();
-          break;
-        case RtdeType::boolean: {
-          const auto b = r.read<std::uint8_t>();
-          if (b > 1) return WireError{"BOOL value other than 0 or 1", at};
-          v.integer[k] = b;
-          break;
-        }
-        case RtdeType::uint8: v.integer[k] = r.read<std::uint8_t>(); break;
-        case RtdeType::uint32:
-        case RtdeType::vector6uint32: v.integer[k] = r.read<std::uint32_t>(); break;
-        case RtdeType::uint64: v.integer[k] = r.read<std::uint64_t>(); break;
-        case RtdeType::int32:
-        case RtdeType::vector6int32:
-          v.integer[k] = static_cast<std::uint64_t>(static_cast<std::int64_t>(r.read<std::int32_t>()));
-          break;
+    switch (recipe.types[i]) {
+      case RtdeType::double_: read_values<double, 1>(r, v.real); break;
+      case RtdeType::vector3d: read_values<double, 3>(r, v.real); break;
+      case RtdeType::vector6d: read_values<double, 6>(r, v.real); break;
+      case RtdeType::boolean: {
+        const auto b = r.read<std::uint8_t>();
+        if (b > 1) return WireError{"BOOL value other than 0 or 1", at};
+        v.integer[0] = b;
+        break;
       }
+      case RtdeType::uint8: read_values<std::uint8_t, 1>(r, v.integer); break;
+      case RtdeType::uint32: read_values<std::uint32_t, 1>(r, v.integer); break;
+      case RtdeType::vector6uint32: read_values<std::uint32_t, 6>(r, v.integer); break;
+      case RtdeType::uint64: read_values<std::uint64_t, 1>(r, v.integer); break;
+      // Converting int32 to uint64 sign-extends (INT32 values are kept sign-extended).
+      case RtdeType::int32: read_values<std::int32_t, 1>(r, v.integer); break;
+      case RtdeType::vector6int32: read_values<std::int32_t, 6>(r, v.integer); break;
     }
   }
   out.count = recipe.count;
