@@ -1,6 +1,5 @@
 #include "urteleop/ur/realtime.hpp"
 
-#include <cmath>
 #include <limits>
 
 namespace urteleop::ur {
@@ -92,6 +91,20 @@ void visit_fields(State& s, RealtimeLayout layout, Visitor& v) {
   v.numbers(s.payload_inertia);
 }
 
+// decode_bit_field, inlined into the decoder.
+[[gnu::always_inline]] inline std::optional<std::uint64_t> bit_field(std::uint64_t raw_pattern) {
+  constexpr std::uint64_t kSignAndExponent = 0xFFF0'0000'0000'0000ULL;
+  if ((raw_pattern & kSignAndExponent) == 0) return raw_pattern;  // raw uint64 (or +0.0)
+  const double x = std::bit_cast<double>(raw_pattern);
+  constexpr double kTwoTo64 = 18446744073709551616.0;
+  if (!(x >= 0 && x < kTwoTo64)) return std::nullopt;
+  // In range the conversion truncates and round-trips exactly iff x is an integer (x >= 2^52
+  // always is), as x == trunc(x) without the libm call.
+  const auto value = static_cast<std::uint64_t>(x);
+  if (static_cast<double>(value) != x) return std::nullopt;
+  return value;
+}
+
 struct RealtimeFieldReader {
   ByteReader& r;
 
@@ -100,7 +113,7 @@ struct RealtimeFieldReader {
   void numbers(std::array<double, N>& xs) { r.read_into(xs); }
   void bits(std::uint64_t& out, std::string_view error) {
     const std::size_t at = r.offset();
-    const auto decoded = decode_bit_field(r.read<std::uint64_t>());
+    const auto decoded = bit_field(r.read<std::uint64_t>());
     if (decoded) {
       out = *decoded;
     } else {
@@ -111,14 +124,20 @@ struct RealtimeFieldReader {
   void mode(Enum& out, std::string_view error) {
     const std::size_t at = r.offset();
     const double x = r.read<double>();
-    // Modes are small integers sent as doubles; anything else means a misread layout.
+    // Modes are small integers sent as doubles; anything else means a misread layout. Within
+    // the int32 range the conversion truncates, so it round-trips exactly when x is an integer
+    // (the same test as x == trunc(x), without a libm call per field).
     if (!(x >= std::numeric_limits<std::int32_t>::min() &&
-          x <= std::numeric_limits<std::int32_t>::max()) ||
-        x != std::trunc(x)) {
+          x <= std::numeric_limits<std::int32_t>::max())) {
       r.fail_at(error, at);
       return;
     }
-    out = static_cast<Enum>(static_cast<std::int32_t>(x));
+    const auto value = static_cast<std::int32_t>(x);
+    if (static_cast<double>(value) != x) {
+      r.fail_at(error, at);
+      return;
+    }
+    out = static_cast<Enum>(value);
   }
 };
 
@@ -156,12 +175,7 @@ std::optional<RealtimeLayout> parse_realtime_layout(std::string_view name) {
 }
 
 std::optional<std::uint64_t> decode_bit_field(std::uint64_t raw_pattern) {
-  constexpr std::uint64_t kSignAndExponent = 0xFFF0'0000'0000'0000ULL;
-  if ((raw_pattern & kSignAndExponent) == 0) return raw_pattern;  // raw uint64 (or +0.0)
-  const double x = std::bit_cast<double>(raw_pattern);
-  constexpr double kTwoTo64 = 18446744073709551616.0;
-  if (!(x >= 0 && x < kTwoTo64) || x != std::trunc(x)) return std::nullopt;
-  return static_cast<std::uint64_t>(x);
+  return bit_field(raw_pattern);
 }
 
 Status decode_realtime(Bytes packet, RealtimeState& out) {
