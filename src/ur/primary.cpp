@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <type_traits>
 
 namespace urteleop::ur {
 namespace {
@@ -36,7 +37,7 @@ void robot_mode_fields(S& s, PrimaryVersion version, V& v) {
 }
 
 template <typename S, typename V>
-void joint_fields(S& s, V& v) {
+constexpr void joint_fields(S& s, V& v) {
   for (std::size_t i = 0; i < 6; ++i) {
     v(s.q_actual[i]);
     v(s.q_target[i]);
@@ -50,7 +51,7 @@ void joint_fields(S& s, V& v) {
 }
 
 template <typename S, typename V>
-void tool_fields(S& s, V& v) {
+constexpr void tool_fields(S& s, V& v) {
   v(s.analog_input_range2);
   v(s.analog_input_range3);
   v(s.analog_input2);
@@ -79,7 +80,7 @@ void kinematics_fields(S& s, V& v) {
 }
 
 template <typename S, typename V>
-void configuration_fields(S& s, V& v) {
+constexpr void configuration_fields(S& s, V& v) {
   for (std::size_t i = 0; i < 6; ++i) {
     v(s.joint_min_rad[i]);
     v(s.joint_max_rad[i]);
@@ -102,6 +103,67 @@ void configuration_fields(S& s, V& v) {
   v(s.robot_type);
   v(s.robot_subtype);
 }
+
+// ---- fixed layouts read from one checked block ---------------------------------------------
+
+// Wire bytes of a field list, counted at compile time.
+struct FieldSizer {
+  std::size_t size{0};
+  template <typename T>
+  constexpr void operator()(const T& x) {
+    if constexpr (requires { x.size(); x[0]; }) {
+      size += sizeof(x[0]) * x.size();
+    } else {
+      size += sizeof(T);
+    }
+  }
+};
+
+template <typename S, typename Fields>
+constexpr std::size_t wire_size_of(Fields fields) {
+  S s{};
+  FieldSizer sizer;
+  fields(s, sizer);
+  return sizer.size;
+}
+
+// Reads a field list from a block the cursor has already bounds-checked for the list's whole
+// size: one check per sub-package instead of one per field. Only for lists without booleans
+// (a boolean can be invalid, and its error needs the cursor).
+struct BlockFieldReader {
+  const std::uint8_t* p;
+  template <typename T>
+  void operator()(T& x) {
+    if constexpr (requires { x.size(); x[0]; }) {
+      detail::load_big_endian_array(p, x);
+      p += sizeof(x[0]) * x.size();
+    } else {
+      static_assert(!std::is_same_v<T, bool>, "booleans need FieldReader");
+      x = detail::load_big_endian<T>(p);
+      p += sizeof(T);
+    }
+  }
+};
+
+// Reads `fields` (exactly `Size` wire bytes, checked at compile time by the caller) from `sub`.
+template <std::size_t Size, typename S, typename Fields>
+void read_fixed(ByteReader& sub, S& s, Fields fields) {
+  const Bytes block = sub.take(Size);
+  if (block.size() != Size) return;  // sub holds the error
+  BlockFieldReader v{block.data()};
+  fields(s, v);
+}
+
+constexpr auto kJointFields = [](auto& s, auto& v) { joint_fields(s, v); };
+constexpr auto kToolFields = [](auto& s, auto& v) { tool_fields(s, v); };
+constexpr auto kConfigurationFields = [](auto& s, auto& v) { configuration_fields(s, v); };
+constexpr std::size_t kJointWire = wire_size_of<JointData>(kJointFields);
+constexpr std::size_t kToolWire = wire_size_of<ToolData>(kToolFields);
+constexpr std::size_t kConfigurationWire = wire_size_of<ConfigurationData>(kConfigurationFields);
+// The length checks in decode_known guarantee these many bytes.
+static_assert(kJointWire == kJointDataLength - kSubHeader);
+static_assert(kToolWire == kToolDataLength - kSubHeader);
+static_assert(kConfigurationWire == kConfigurationDataLength - kSubHeader);
 
 constexpr std::array<PrimaryVersion, 4> kVersionsLongestFirst{
     PrimaryVersion::v3_5_plus, PrimaryVersion::v3_2, PrimaryVersion::v3_0, PrimaryVersion::v1_x};
@@ -140,11 +202,11 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
     }
     case RobotStateSubtype::joint_data:
       if (sublen < kJointDataLength) return sub.fail("joint data shorter than 251 bytes");
-      joint_fields(out.joint_data.emplace(), v);
+      read_fixed<kJointWire>(sub, out.joint_data.emplace(), kJointFields);
       return;
     case RobotStateSubtype::tool_data:
       if (sublen < kToolDataLength) return sub.fail("tool data shorter than 37 bytes");
-      tool_fields(out.tool_data.emplace(), v);
+      read_fixed<kToolWire>(sub, out.tool_data.emplace(), kToolFields);
       return;
     case RobotStateSubtype::cartesian_info: {
       const PrimaryVersion layout = sublen >= cartesian_info_length(PrimaryVersion::v3_5_plus)
@@ -164,7 +226,7 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
       if (sublen < kConfigurationDataLength) {
         return sub.fail("configuration data shorter than 445 bytes");
       }
-      configuration_fields(out.configuration_data.emplace(), v);
+      read_fixed<kConfigurationWire>(sub, out.configuration_data.emplace(), kConfigurationFields);
       return;
     default:
       return;
