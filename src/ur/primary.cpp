@@ -183,7 +183,17 @@ bool is_known(std::uint8_t subtype) {
 }
 
 // Decodes the known payload of one sub-package; `sub` covers the payload only.
-void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) {
+// The optional's value for a fixed layout, engaged without value-initialising it again when the
+// last decode left one: the field lists of these layouts overwrite every member. `filled` notes
+// it, and the decoder disengages whatever this packet did not fill.
+template <typename T>
+T& refill(std::optional<T>& o, std::uint8_t subtype, std::uint32_t& filled) {
+  filled |= 1U << subtype;
+  return o ? *o : o.emplace();
+}
+
+void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out,
+                  std::uint32_t& filled) {
   FieldReader v{sub};
   const std::size_t sublen = sub.remaining() + kSubHeader;
   switch (static_cast<RobotStateSubtype>(subtype)) {
@@ -202,11 +212,11 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
     }
     case RobotStateSubtype::joint_data:
       if (sublen < kJointDataLength) return sub.fail("joint data shorter than 251 bytes");
-      read_fixed<kJointWire>(sub, out.joint_data.emplace(), kJointFields);
+      read_fixed<kJointWire>(sub, refill(out.joint_data, subtype, filled), kJointFields);
       return;
     case RobotStateSubtype::tool_data:
       if (sublen < kToolDataLength) return sub.fail("tool data shorter than 37 bytes");
-      read_fixed<kToolWire>(sub, out.tool_data.emplace(), kToolFields);
+      read_fixed<kToolWire>(sub, refill(out.tool_data, subtype, filled), kToolFields);
       return;
     case RobotStateSubtype::cartesian_info: {
       const PrimaryVersion layout = sublen >= cartesian_info_length(PrimaryVersion::v3_5_plus)
@@ -220,13 +230,14 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
     }
     case RobotStateSubtype::kinematics_info:
       if (sublen < kKinematicsInfoLength) return sub.fail("kinematics info shorter than 225 bytes");
-      kinematics_fields(out.kinematics_info.emplace(), v);
+      kinematics_fields(refill(out.kinematics_info, subtype, filled), v);
       return;
     case RobotStateSubtype::configuration_data:
       if (sublen < kConfigurationDataLength) {
         return sub.fail("configuration data shorter than 445 bytes");
       }
-      read_fixed<kConfigurationWire>(sub, out.configuration_data.emplace(), kConfigurationFields);
+      read_fixed<kConfigurationWire>(sub, refill(out.configuration_data, subtype, filled),
+                                     kConfigurationFields);
       return;
     default:
       return;
@@ -334,43 +345,74 @@ Result<PrimaryHeader> decode_primary_header(Bytes packet) {
   return h;
 }
 
+namespace {
+// out = RobotStatePacket{} without rewriting all 4 KB of opaque storage on every packet: only
+// the entries and bytes the last decode used are cleared (the rest is still zero from the
+// construction or the decode before, as long as nobody wrote past the counts).
+void reset_for_decode(RobotStatePacket& out) {
+  const std::size_t used_entries = std::min(out.sub_package_count, RobotStatePacket::kMaxSubPackages);
+  const std::size_t used_bytes = std::min(out.opaque_size, RobotStatePacket::kOpaqueCapacity);
+  std::fill_n(out.order.begin(), used_entries, RobotStatePacket::SubPackage{});
+  std::memset(out.opaque.data(), 0, used_bytes);
+  out.sub_package_count = 0;
+  out.opaque_size = 0;
+  out.version = PrimaryVersion::v3_5_plus;  // the member's default
+  out.robot_mode_data.reset();
+  out.cartesian_info.reset();
+  // joint, tool, kinematics and configuration data: refilled or dropped by the decoder.
+}
+
+void drop_unfilled(RobotStatePacket& out, std::uint32_t filled) {
+  const auto has = [&](RobotStateSubtype t) { return (filled & (1U << static_cast<unsigned>(t))) != 0; };
+  if (!has(RobotStateSubtype::joint_data)) out.joint_data.reset();
+  if (!has(RobotStateSubtype::tool_data)) out.tool_data.reset();
+  if (!has(RobotStateSubtype::kinematics_info)) out.kinematics_info.reset();
+  if (!has(RobotStateSubtype::configuration_data)) out.configuration_data.reset();
+}
+}  // namespace
+
 Status decode_robot_state(Bytes packet, RobotStatePacket& out) {
   const auto header = decode_primary_header(packet);
   if (!header) return header.error();
   if (header->type != static_cast<std::uint8_t>(PrimaryPacketType::robot_state)) {
     return WireError{"not a ROBOT_STATE packet", 4};
   }
-  out = RobotStatePacket{};
+  reset_for_decode(out);
   ByteReader r{packet};
   r.skip(kPacketHeader);
   std::uint32_t seen_known = 0;
-  while (r.ok() && !r.at_end()) {
-    const std::size_t start = r.offset();
-    if (r.remaining() < kSubHeader) return WireError{"sub-package header truncated", start};
-    const auto sublen = r.read<std::uint32_t>();
-    const auto subtype = r.read<std::uint8_t>();
-    if (sublen < kSubHeader) return WireError{"sub-package length below 5", start};
-    if (sublen - kSubHeader > r.remaining()) {
-      return WireError{"sub-package length past the end of the packet", start};
+  std::uint32_t filled = 0;
+  const Status status = [&]() -> Status {
+    while (r.ok() && !r.at_end()) {
+      const std::size_t start = r.offset();
+      if (r.remaining() < kSubHeader) return WireError{"sub-package header truncated", start};
+      const auto sublen = r.read<std::uint32_t>();
+      const auto subtype = r.read<std::uint8_t>();
+      if (sublen < kSubHeader) return WireError{"sub-package length below 5", start};
+      if (sublen - kSubHeader > r.remaining()) {
+        return WireError{"sub-package length past the end of the packet", start};
+      }
+      ByteReader sub = r.sub_reader(sublen - kSubHeader);
+      Bytes tail{};
+      if (is_known(subtype)) {
+        // A controller sends each at most once; a second copy would make the packet ambiguous.
+        const auto bit = static_cast<std::uint32_t>(1U << subtype);
+        if ((seen_known & bit) != 0) return WireError{"duplicate sub-package", start};
+        seen_known |= bit;
+        decode_known(subtype, sub, out, filled);
+        if (!sub.ok()) return sub.status();
+        tail = sub.take_rest();  // bytes newer firmware appended
+      } else {
+        tail = sub.take_rest();
+      }
+      if (!out.add_opaque(subtype, tail)) {
+        return WireError{"more sub-packages or opaque bytes than RobotStatePacket holds", start};
+      }
     }
-    ByteReader sub = r.sub_reader(sublen - kSubHeader);
-    Bytes tail{};
-    if (is_known(subtype)) {
-      // A controller sends each at most once; a second copy would make the packet ambiguous.
-      const auto bit = static_cast<std::uint32_t>(1U << subtype);
-      if ((seen_known & bit) != 0) return WireError{"duplicate sub-package", start};
-      seen_known |= bit;
-      decode_known(subtype, sub, out);
-      if (!sub.ok()) return sub.status();
-      tail = sub.take_rest();  // bytes newer firmware appended
-    } else {
-      tail = sub.take_rest();
-    }
-    if (!out.add_opaque(subtype, tail)) {
-      return WireError{"more sub-packages or opaque bytes than RobotStatePacket holds", start};
-    }
-  }
-  return r.status();
+    return r.status();
+  }();
+  drop_unfilled(out, filled);
+  return status;
 }
 
 Result<std::size_t> encode_robot_state(const RobotStatePacket& state, PrimaryVersion version,
