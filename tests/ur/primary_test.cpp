@@ -166,6 +166,32 @@ TEST(RobotStateCodec, LongerKnownSubPackagesAreDecodedAndTheirTailKept) {
   EXPECT_EQ(again, out);
 }
 
+TEST(RobotStateCodec, DecodingIntoAReusedPacketEqualsDecodingIntoAFreshOne) {
+  const std::vector<std::uint8_t> first = read_fixture("ur5e-ursim-5.8-first-robot-state.bin");
+  RobotStatePacket small;
+  small.cartesian_info = CartesianInfo{{1, 2, 3, 4, 5, 6}, {0, 0, 0.1, 0, 0, 0}};
+  std::vector<std::uint8_t> second(512);
+  const auto n = encode_robot_state(small, PrimaryVersion::v3_5_plus, second);
+  ASSERT_TRUE(n.ok());
+  second.resize(*n);
+  std::vector<std::uint8_t> truncated_joints = first;
+  truncated_joints.resize(200);  // inside the joint data
+  ByteWriter{truncated_joints}.write(static_cast<std::uint32_t>(truncated_joints.size()));
+
+  const std::vector<std::uint8_t>& reduced = second;
+  const std::vector<std::uint8_t>& broken = truncated_joints;
+  for (const std::vector<std::uint8_t>* next : {&reduced, &broken, &first}) {
+    auto reused = std::make_unique<RobotStatePacket>();
+    ASSERT_TRUE(decode_robot_state(first, *reused).ok());
+    auto fresh = std::make_unique<RobotStatePacket>();
+    const Status a = decode_robot_state(*next, *reused);
+    const Status b = decode_robot_state(*next, *fresh);
+    EXPECT_EQ(a.ok(), b.ok());
+    EXPECT_EQ(a.error(), b.error());
+    EXPECT_TRUE(*reused == *fresh) << "next packet of " << next->size() << " bytes";
+  }
+}
+
 TEST(RobotStateCodec, EverySubPackageRoundTripsInEveryVersion) {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> d(-5, 5);
