@@ -350,7 +350,8 @@ namespace {
 // the entries and bytes the last decode used are cleared (the rest is still zero from the
 // construction or the decode before, as long as nobody wrote past the counts).
 void reset_for_decode(RobotStatePacket& out) {
-  const std::size_t used_entries = std::min(out.sub_package_count, RobotStatePacket::kMaxSubPackages);
+  const std::size_t used_entries =
+      std::min(out.sub_package_count, RobotStatePacket::kMaxSubPackages);
   const std::size_t used_bytes = std::min(out.opaque_size, RobotStatePacket::kOpaqueCapacity);
   std::fill_n(out.order.begin(), used_entries, RobotStatePacket::SubPackage{});
   std::memset(out.opaque.data(), 0, used_bytes);
@@ -363,7 +364,9 @@ void reset_for_decode(RobotStatePacket& out) {
 }
 
 void drop_unfilled(RobotStatePacket& out, std::uint32_t filled) {
-  const auto has = [&](RobotStateSubtype t) { return (filled & (1U << static_cast<unsigned>(t))) != 0; };
+  const auto has = [&](RobotStateSubtype t) {
+    return (filled & (1U << static_cast<unsigned>(t))) != 0;
+  };
   if (!has(RobotStateSubtype::joint_data)) out.joint_data.reset();
   if (!has(RobotStateSubtype::tool_data)) out.tool_data.reset();
   if (!has(RobotStateSubtype::kinematics_info)) out.kinematics_info.reset();

@@ -33,7 +33,9 @@ const TypeInfo& info(RtdeType type) { return kTypes[static_cast<std::size_t>(typ
 // Bytes on the wire per type, precomputed: payload_size() runs on every data package.
 constexpr std::array<std::size_t, kTypes.size()> kWireSizes = [] {
   std::array<std::size_t, kTypes.size()> sizes{};
-  for (std::size_t i = 0; i < kTypes.size(); ++i) sizes[i] = kTypes[i].element_size * kTypes[i].count;
+  for (std::size_t i = 0; i < kTypes.size(); ++i) {
+    sizes[i] = kTypes[i].element_size * kTypes[i].count;
+  }
   return sizes;
 }();
 
@@ -215,7 +217,8 @@ Result<std::size_t> encode_message(RtdeMessageType type, MutableBytes out, Body&
   return {};
 }
 
-[[gnu::always_inline]] inline Status expect(Bytes packet, RtdeMessageType type, ByteReader& payload) {
+[[gnu::always_inline]] inline Status expect(Bytes packet, RtdeMessageType type,
+                                            ByteReader& payload) {
   RtdeHeader header;
   if (Status s = read_header(packet, header); !s) return s;
   if (header.type != type) return WireError{"unexpected RTDE message type", 2};
