@@ -1,6 +1,7 @@
 #include "urteleop/ur/primary.hpp"
 
 #include <cstring>
+#include <type_traits>
 
 namespace urteleop::ur {
 namespace {
@@ -35,7 +36,7 @@ void robot_mode_fields(S& s, PrimaryVersion version, V& v) {
 }
 
 template <typename S, typename V>
-void joint_fields(S& s, V& v) {
+constexpr void joint_fields(S& s, V& v) {
   for (std::size_t i = 0; i < 6; ++i) {
     v(s.q_actual[i]);
     v(s.q_target[i]);
@@ -49,7 +50,7 @@ void joint_fields(S& s, V& v) {
 }
 
 template <typename S, typename V>
-void tool_fields(S& s, V& v) {
+constexpr void tool_fields(S& s, V& v) {
   v(s.analog_input_range2);
   v(s.analog_input_range3);
   v(s.analog_input2);
@@ -78,7 +79,7 @@ void kinematics_fields(S& s, V& v) {
 }
 
 template <typename S, typename V>
-void configuration_fields(S& s, V& v) {
+constexpr void configuration_fields(S& s, V& v) {
   for (std::size_t i = 0; i < 6; ++i) {
     v(s.joint_min_rad[i]);
     v(s.joint_max_rad[i]);
@@ -102,6 +103,67 @@ void configuration_fields(S& s, V& v) {
   v(s.robot_subtype);
 }
 
+// ---- fixed layouts read from one checked block ---------------------------------------------
+
+// Wire bytes of a field list, counted at compile time.
+struct FieldSizer {
+  std::size_t size{0};
+  template <typename T>
+  constexpr void operator()(const T& x) {
+    if constexpr (requires { x.size(); x[0]; }) {
+      size += sizeof(x[0]) * x.size();
+    } else {
+      size += sizeof(T);
+    }
+  }
+};
+
+template <typename S, typename Fields>
+constexpr std::size_t wire_size_of(Fields fields) {
+  S s{};
+  FieldSizer sizer;
+  fields(s, sizer);
+  return sizer.size;
+}
+
+// Reads a field list from a block the cursor has already bounds-checked for the list's whole
+// size: one check per sub-package instead of one per field. Only for lists without booleans
+// (a boolean can be invalid, and its error needs the cursor).
+struct BlockFieldReader {
+  const std::uint8_t* p;
+  template <typename T>
+  void operator()(T& x) {
+    if constexpr (requires { x.size(); x[0]; }) {
+      detail::load_big_endian_array(p, x);
+      p += sizeof(x[0]) * x.size();
+    } else {
+      static_assert(!std::is_same_v<T, bool>, "booleans need FieldReader");
+      x = detail::load_big_endian<T>(p);
+      p += sizeof(T);
+    }
+  }
+};
+
+// Reads `fields` (exactly `Size` wire bytes, checked at compile time by the caller) from `sub`.
+template <std::size_t Size, typename S, typename Fields>
+void read_fixed(ByteReader& sub, S& s, Fields fields) {
+  const Bytes block = sub.take(Size);
+  if (block.size() != Size) return;  // sub holds the error
+  BlockFieldReader v{block.data()};
+  fields(s, v);
+}
+
+constexpr auto kJointFields = [](auto& s, auto& v) { joint_fields(s, v); };
+constexpr auto kToolFields = [](auto& s, auto& v) { tool_fields(s, v); };
+constexpr auto kConfigurationFields = [](auto& s, auto& v) { configuration_fields(s, v); };
+constexpr std::size_t kJointWire = wire_size_of<JointData>(kJointFields);
+constexpr std::size_t kToolWire = wire_size_of<ToolData>(kToolFields);
+constexpr std::size_t kConfigurationWire = wire_size_of<ConfigurationData>(kConfigurationFields);
+// The length checks in decode_known guarantee these many bytes.
+static_assert(kJointWire == kJointDataLength - kSubHeader);
+static_assert(kToolWire == kToolDataLength - kSubHeader);
+static_assert(kConfigurationWire == kConfigurationDataLength - kSubHeader);
+
 constexpr std::array<PrimaryVersion, 4> kVersionsLongestFirst{
     PrimaryVersion::v3_5_plus, PrimaryVersion::v3_2, PrimaryVersion::v3_0, PrimaryVersion::v1_x};
 
@@ -120,7 +182,17 @@ bool is_known(std::uint8_t subtype) {
 }
 
 // Decodes the known payload of one sub-package; `sub` covers the payload only.
-void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) {
+// The optional's value for a fixed layout, engaged without value-initialising it again when the
+// last decode left one: the field lists of these layouts overwrite every member. `filled` notes
+// it, and the decoder disengages whatever this packet did not fill.
+template <typename T>
+T& refill(std::optional<T>& o, std::uint8_t subtype, std::uint32_t& filled) {
+  filled |= 1U << subtype;
+  return o ? *o : o.emplace();
+}
+
+void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out,
+                  std::uint32_t& filled) {
   FieldReader v{sub};
   const std::size_t sublen = sub.remaining() + kSubHeader;
   switch (static_cast<RobotStateSubtype>(subtype)) {
@@ -133,11 +205,11 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
       return;
     case RobotStateSubtype::joint_data:
       if (sublen < kJointDataLength) return sub.fail("joint data shorter than 251 bytes");
-      joint_fields(out.joint_data.emplace(), v);
+      read_fixed<kJointWire>(sub, refill(out.joint_data, subtype, filled), kJointFields);
       return;
     case RobotStateSubtype::tool_data:
       if (sublen < kToolDataLength) return sub.fail("tool data shorter than 37 bytes");
-      tool_fields(out.tool_data.emplace(), v);
+      read_fixed<kToolWire>(sub, refill(out.tool_data, subtype, filled), kToolFields);
       return;
     case RobotStateSubtype::cartesian_info:
       // The packet's generation, not this length, picks the layout: the encoder writes it by
@@ -151,13 +223,14 @@ void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out) 
       return;
     case RobotStateSubtype::kinematics_info:
       if (sublen < kKinematicsInfoLength) return sub.fail("kinematics info shorter than 225 bytes");
-      kinematics_fields(out.kinematics_info.emplace(), v);
+      kinematics_fields(refill(out.kinematics_info, subtype, filled), v);
       return;
     case RobotStateSubtype::configuration_data:
       if (sublen < kConfigurationDataLength) {
         return sub.fail("configuration data shorter than 445 bytes");
       }
-      configuration_fields(out.configuration_data.emplace(), v);
+      read_fixed<kConfigurationWire>(sub, refill(out.configuration_data, subtype, filled),
+                                     kConfigurationFields);
       return;
     default:
       return;
@@ -291,44 +364,78 @@ Result<PrimaryHeader> decode_primary_header(Bytes packet) {
   return h;
 }
 
+namespace {
+// out = RobotStatePacket{} without rewriting all 4 KB of opaque storage on every packet: only
+// the entries and bytes the last decode used are cleared (the rest is still zero from the
+// construction or the decode before, as long as nobody wrote past the counts).
+void reset_for_decode(RobotStatePacket& out) {
+  const std::size_t used_entries =
+      std::min(out.sub_package_count, RobotStatePacket::kMaxSubPackages);
+  const std::size_t used_bytes = std::min(out.opaque_size, RobotStatePacket::kOpaqueCapacity);
+  std::fill_n(out.order.begin(), used_entries, RobotStatePacket::SubPackage{});
+  std::memset(out.opaque.data(), 0, used_bytes);
+  out.sub_package_count = 0;
+  out.opaque_size = 0;
+  out.version = PrimaryVersion::v3_5_plus;  // the member's default
+  out.robot_mode_data.reset();
+  out.cartesian_info.reset();
+  // joint, tool, kinematics and configuration data: refilled or dropped by the decoder.
+}
+
+void drop_unfilled(RobotStatePacket& out, std::uint32_t filled) {
+  const auto has = [&](RobotStateSubtype t) {
+    return (filled & (1U << static_cast<unsigned>(t))) != 0;
+  };
+  if (!has(RobotStateSubtype::joint_data)) out.joint_data.reset();
+  if (!has(RobotStateSubtype::tool_data)) out.tool_data.reset();
+  if (!has(RobotStateSubtype::kinematics_info)) out.kinematics_info.reset();
+  if (!has(RobotStateSubtype::configuration_data)) out.configuration_data.reset();
+}
+}  // namespace
+
 Status decode_robot_state(Bytes packet, RobotStatePacket& out) {
   const auto header = decode_primary_header(packet);
   if (!header) return header.error();
   if (header->type != static_cast<std::uint8_t>(PrimaryPacketType::robot_state)) {
     return WireError{"not a ROBOT_STATE packet", 4};
   }
-  out = RobotStatePacket{};
+  reset_for_decode(out);
   ByteReader r{packet};
   r.skip(kPacketHeader);
   out.version = generation_of(r);
   std::uint32_t seen_known = 0;
-  while (r.ok() && !r.at_end()) {
-    const std::size_t start = r.offset();
-    if (r.remaining() < kSubHeader) return WireError{"sub-package header truncated", start};
-    const auto sublen = r.read<std::uint32_t>();
-    const auto subtype = r.read<std::uint8_t>();
-    if (sublen < kSubHeader) return WireError{"sub-package length below 5", start};
-    if (sublen - kSubHeader > r.remaining()) {
-      return WireError{"sub-package length past the end of the packet", start};
+  std::uint32_t filled = 0;
+  const Status status = [&]() -> Status {
+    while (r.ok() && !r.at_end()) {
+      const std::size_t start = r.offset();
+      if (r.remaining() < kSubHeader) return WireError{"sub-package header truncated", start};
+      const auto sublen = r.read<std::uint32_t>();
+      const auto subtype = r.read<std::uint8_t>();
+      if (sublen < kSubHeader) return WireError{"sub-package length below 5", start};
+      if (sublen - kSubHeader > r.remaining()) {
+        return WireError{"sub-package length past the end of the packet", start};
+      }
+      ByteReader sub = r.sub_reader(sublen - kSubHeader);
+      Bytes tail{};
+      if (is_known(subtype)) {
+        // A controller sends each at most once; a second copy would make the packet ambiguous.
+        const auto bit = static_cast<std::uint32_t>(1U << subtype);
+        if ((seen_known & bit) != 0) return WireError{"duplicate sub-package", start};
+        seen_known |= bit;
+        decode_known(subtype, sub, out, filled);
+        if (!sub.ok()) return sub.status();
+        tail = sub.take_rest();  // bytes newer firmware appended
+      } else {
+        tail = sub.take_rest();
+      }
+      if (!out.add_opaque(subtype, tail)) {
+        return WireError{"more sub-packages or opaque bytes than RobotStatePacket holds", start};
+      }
     }
-    ByteReader sub = r.sub_reader(sublen - kSubHeader);
-    Bytes tail{};
-    if (is_known(subtype)) {
-      // A controller sends each at most once; a second copy would make the packet ambiguous.
-      const auto bit = static_cast<std::uint32_t>(1U << subtype);
-      if ((seen_known & bit) != 0) return WireError{"duplicate sub-package", start};
-      seen_known |= bit;
-      decode_known(subtype, sub, out);
-      if (!sub.ok()) return sub.status();
-      tail = sub.take_rest();  // bytes newer firmware appended
-    } else {
-      tail = sub.take_rest();
-    }
-    if (!out.add_opaque(subtype, tail)) {
-      return WireError{"more sub-packages or opaque bytes than RobotStatePacket holds", start};
-    }
-  }
-  return r.status();
+    return r.status();
+  }();
+  drop_unfilled(out, filled);
+  return status;
 }
 
 Result<std::size_t> encode_robot_state(const RobotStatePacket& state, PrimaryVersion version,
