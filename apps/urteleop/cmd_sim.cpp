@@ -87,7 +87,7 @@ sim::ServerConfig build_config(const SimOptions& o) {
   if (given(o, "--host")) {
     config.host = o.host;
     config.allow_non_loopback = true;  // the user named the address explicitly
-    if (const std::string problem = sim::check_host(o.host, true); !problem.empty()) {
+    if (const std::string problem = sim::check_host(o.host, true, {}); !problem.empty()) {
       throw UsageError("--host: " + problem);
     }
   }

@@ -82,7 +82,7 @@ TEST(CliSim, ANonLoopbackHostFromAFileIsAUsageErrorNamingFileLineAndKey) {
   auto r = run_cli("sim --config " + path + " " + kEphemeral + " --duration 0.1");
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find(path + ":2: host: '0.0.0.0' is not a loopback address"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--host"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("only the command line may"), std::string::npos) << r.err;
   std::remove(path.c_str());
   const std::string name = write_file("name.yaml", "host: example.com\n");
   r = run_cli("sim --config " + name + " " + kEphemeral + " --duration 0.1");

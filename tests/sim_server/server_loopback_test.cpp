@@ -271,7 +271,7 @@ TEST(ServerLoopback, NonLoopbackHostsAreRefusedUnlessAllowed) {
     server.start();
     FAIL() << "a wildcard address was bound";
   } catch (const ServerError& e) {
-    EXPECT_NE(std::string(e.what()).find("--host"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("allow_non_loopback"), std::string::npos);
   }
   ServerConfig bad = loopback_config();
   bad.host = "not-an-address";

@@ -175,7 +175,9 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
       {"host", [&](auto& n, auto& k) {
          // A file alone never exposes the simulator on a network: only --host can.
          c.host = in.text(n, k);
-         if (const std::string problem = check_host(c.host, false); !problem.empty()) in.fail(n, k, problem);
+         const std::string problem =
+             check_host(c.host, false, "a configuration file may not bind one (only the command line may)");
+         if (!problem.empty()) in.fail(n, k, problem);
        }},
       {"ports", [&](auto& n, auto& k) { in.mapping(n, k, port_keys); }},
       {"initial_q", [&](const YAML::Node& n, const std::string& k) {
@@ -226,20 +228,22 @@ ServerConfig load_server_config(const std::filesystem::path& file, ServerConfig 
   return parse_server_config(Reader::read_file(file), file.string(), std::move(base));
 }
 
-std::string check_host(const std::string& host, bool allow_non_loopback) {
+std::string check_host(const std::string& host, bool allow_non_loopback, std::string_view how_to_allow) {
   if (host.empty()) return "must not be empty";
   if (host == "localhost") return {};
   asio::error_code error;
   const asio::ip::address address = asio::ip::make_address(host, error);
   if (error) return "'" + host + "' is not a numeric IPv4 or IPv6 address (names other than localhost are not resolved)";
   if (!address.is_loopback() && !allow_non_loopback) {
-    return "'" + host + "' is not a loopback address; a configuration file may not bind one (only the command line may)";
+    return "'" + host + "' is not a loopback address; " + std::string(how_to_allow);
   }
   return {};
 }
 
 std::string validate(const ServerConfig& config) {
-  if (const std::string problem = check_host(config.host, config.allow_non_loopback); !problem.empty()) {
+  if (const std::string problem = check_host(config.host, config.allow_non_loopback,
+                                             "binding one must be asked for (allow_non_loopback)");
+      !problem.empty()) {
     return "host: " + problem;
   }
   if (const std::string problem = check_initial_q(config.controller); !problem.empty()) {

@@ -74,6 +74,7 @@ std::string validate(const ServerConfig& config);
 
 /// Empty when `host` is a numeric address or "localhost" that may be bound: a loopback address,
 /// or any address when `allow_non_loopback`; otherwise what is wrong with it.
-std::string check_host(const std::string& host, bool allow_non_loopback);
+/// `how_to_allow` ends the message for a non-loopback host: what the caller must do to bind it.
+std::string check_host(const std::string& host, bool allow_non_loopback, std::string_view how_to_allow);
 
 }  // namespace urteleop::sim
