@@ -153,8 +153,13 @@ TEST(ServerAdversarial, ManyLargeScriptsLeaveTheMemoryAndTheLogBounded) {
   const auto mb = [](std::size_t bytes) { return static_cast<double>(bytes) / 1e6; };
   std::printf("RSS %.1f MB -> %.1f MB after %d scripts (%.0f MB); log holds %.1f MB\n", mb(before),
               mb(after), kScripts, mb(sent_bytes), mb(logged));
-  EXPECT_LT(after, before + 64U * 1024U * 1024U);
   EXPECT_LE(logged, 8U * 1024U * 1024U);
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // Under a sanitizer freed memory sits in quarantine and shadow memory grows with use: RSS
+  // says nothing about what the server holds. The log bound above still holds.
+#else
+  EXPECT_LT(after, before + 64U * 1024U * 1024U);
+#endif
 }
 
 TEST(ServerAdversarial, AScriptOverTheSizeLimitIsLoggedAndItsConnectionClosed) {
@@ -252,6 +257,12 @@ class NoFreeDescriptors {
 };
 
 TEST(ServerAdversarial, OutOfFileDescriptorsTheAcceptBacksOffLogsOnceAndRecovers) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // The test lowers RLIMIT_NOFILE for the whole process; a sanitizer's runtime and Asio's
+  // scheduler then fail in ways of their own (seen: a UBSan vptr report inside Asio's scheduler
+  // under ASan + UBSan). The release tree runs it.
+  GTEST_SKIP() << "lowers RLIMIT_NOFILE process-wide, which the sanitizer runtimes do not survive";
+#endif
   ServerConfig config = loopback_config();
   LogLines log;
   log.attach(config);
