@@ -49,8 +49,8 @@ constexpr std::size_t wire_size_of(Fields fields) {
 
 // Reads a field list from a block the cursor has already bounds-checked for the list's whole
 // size: one check per sub-package instead of one per field. A boolean byte other than 0 or 1
-// is only noted (no branch per field); read_block then reads the block again field by field
-// for the cursor's exact error.
+// is only noted (no branch per field); first_bad_boolean then reads the block again field by
+// field for the cursor's exact error.
 struct BlockFieldReader {
   const std::uint8_t* p;
   bool bad_boolean{false};
@@ -72,28 +72,6 @@ struct BlockFieldReader {
     }
   }
 };
-
-// Reads `fields` (exactly `size` wire bytes, which the caller's length check guarantees) from
-// `sub`, with the same errors as field-by-field reads.
-template <typename S, typename Fields>
-void read_block(ByteReader& sub, std::size_t size, S& s, Fields fields) {
-  const std::size_t at = sub.offset();
-  const Bytes block = sub.take(size);
-  if (block.size() != size) return;  // sub holds the error
-  BlockFieldReader v{block.data()};
-  fields(s, v);
-  if (v.bad_boolean) {  // rare: the checked reads name the first bad boolean and where it is
-    ByteReader again{block, at};
-    IgnoreNames<FieldReader> checked{FieldReader{again}};
-    fields(s, checked);
-    sub.fail_at(again.error().what, again.error().offset);
-  }
-}
-
-template <std::size_t Size, typename S, typename Fields>
-void read_fixed(ByteReader& sub, S& s, Fields fields) {
-  read_block(sub, Size, s, fields);
-}
 
 constexpr auto kJointFields = [](auto& s, auto& v) { visit_fields(s, v); };
 constexpr auto kToolFields = [](auto& s, auto& v) { visit_fields(s, v); };
@@ -135,12 +113,12 @@ constexpr std::array<std::size_t, 4> kCartesianWire{
     wire_size_of<CartesianInfo>(kVersionFields<PrimaryVersion::v3_0>),
     wire_size_of<CartesianInfo>(kVersionFields<PrimaryVersion::v3_2>),
     wire_size_of<CartesianInfo>(kVersionFields<PrimaryVersion::v3_5_plus>)};
-// The length checks in decode_known guarantee these many bytes.
+// The length checks of the walk (kSubLayouts) guarantee these many bytes.
 static_assert(kRobotModeWire == std::array<std::size_t, 4>{29 - 5, 38 - 5, 46 - 5, 47 - 5});  // robot_mode_data_length
 static_assert(kCartesianWire ==
               std::array<std::size_t, 4>{53 - 5, 101 - 5, 101 - 5, 101 - 5});  // cartesian_info_length
 static_assert(kKinematicsWire == kKinematicsInfoLength - kSubHeader);
-// The flag is the last byte of the short layout (fits_later_layout reads it there too).
+// The flag is the last byte of the short layout (later_layout_fits reads it there too).
 static_assert(kMasterboardWire == kMasterboardDataMinLength - kSubHeader);
 static_assert(kMasterboardEuromapWire == kMasterboardWire + 16);
 static_assert(kForceModeWire == kForceModeDataLength - kSubHeader);
@@ -157,10 +135,11 @@ constexpr std::array<PrimaryVersion, 4> kVersionsLongestFirst{PrimaryVersion::v3
                                                               PrimaryVersion::v3_0, PrimaryVersion::v1_x};
 
 // Subtypes 0-12 are modelled; 0-6 except 3 are the core ones (see is_core). Bit masks: the
-// walk asks both for every sub-package.
-constexpr std::uint32_t kKnownSubtypes = (1U << 13) - 1;
+// encoder asks both for every sub-package.
+constexpr std::size_t kModelledSubtypes = 13;
+constexpr std::uint32_t kKnownSubtypes = (1U << kModelledSubtypes) - 1;
 constexpr std::uint32_t kCoreSubtypes = 0b111'0111U;
-static_assert(static_cast<unsigned>(RobotStateSubtype::tool_mode_info) == 12);
+static_assert(static_cast<unsigned>(RobotStateSubtype::tool_mode_info) == kModelledSubtypes - 1);
 
 bool is_known(std::uint8_t subtype) { return subtype < 32 && ((kKnownSubtypes >> subtype) & 1U) != 0; }
 
@@ -169,34 +148,70 @@ bool is_known(std::uint8_t subtype) { return subtype < 32 && ((kKnownSubtypes >>
 // opaque, as before the simulator modelled them. An absent one in `order` is replayed opaque.
 bool is_core(std::uint8_t subtype) { return subtype < 32 && ((kCoreSubtypes >> subtype) & 1U) != 0; }
 
-bool fits_later_layout(std::uint8_t subtype, Bytes payload, PrimaryVersion version) {
-  if (version != PrimaryVersion::v3_5_plus) return false;
-  const auto is_bool = [&](std::size_t at) { return payload.size() > at && payload[at] <= 1; };
-  const std::size_t n = payload.size() + kSubHeader;
+// ---- the decoding walk's table: one row per modelled subtype and generation ---------------
+// core: decoded, an error when shorter than its layout or sent twice. later: decoded when it is
+// at least min_length long and later_layout_fits, else kept whole. opaque: a later subtype in a
+// packet older than 3.5 (another layout), always kept whole.
+enum class SubKind : std::uint8_t { core, later, opaque };
+
+struct SubLayout {
+  SubKind kind{SubKind::opaque};
+  std::uint32_t min_length{0};   // sublen, header included
+  std::string_view too_short{};  // the error of a core one below min_length
+};
+using SubLayouts = std::array<SubLayout, kModelledSubtypes>;
+
+constexpr SubLayouts sub_layouts_of(PrimaryVersion version) {
+  const auto row = [](RobotStateSubtype t) { return static_cast<std::size_t>(t); };
+  SubLayouts l{};
+  // robot_mode_data_length(v1_x): the generation was read from this length, so the
+  // generation's own layout fits whenever the shortest one does.
+  l[row(RobotStateSubtype::robot_mode_data)] = {SubKind::core, 29, "robot mode data shorter than any layout"};
+  l[row(RobotStateSubtype::joint_data)] = {SubKind::core, kJointDataLength, "joint data shorter than 251 bytes"};
+  l[row(RobotStateSubtype::tool_data)] = {SubKind::core, kToolDataLength, "tool data shorter than 37 bytes"};
+  // The packet's generation, not this length, picks the layout: the encoder writes it by the
+  // same rule, so a 1.x packet's longer cartesian info keeps its extra bytes opaque.
+  l[row(RobotStateSubtype::cartesian_info)] =
+      version == PrimaryVersion::v1_x
+          ? SubLayout{SubKind::core, 53, "cartesian info shorter than 53 bytes"}
+          : SubLayout{SubKind::core, 101, "cartesian info shorter than 101 bytes (3.0+ layout)"};
+  l[row(RobotStateSubtype::kinematics_info)] = {SubKind::core, kKinematicsInfoLength,
+                                                "kinematics info shorter than 225 bytes"};
+  l[row(RobotStateSubtype::configuration_data)] = {SubKind::core, kConfigurationDataLength,
+                                                   "configuration data shorter than 445 bytes"};
+  const SubKind later = version == PrimaryVersion::v3_5_plus ? SubKind::later : SubKind::opaque;
+  l[row(RobotStateSubtype::masterboard_data)] = {later, kMasterboardDataMinLength};
+  l[row(RobotStateSubtype::force_mode_data)] = {later, kForceModeDataLength};
+  l[row(RobotStateSubtype::additional_info)] = {later, kAdditionalInfoMinLength};
+  l[row(RobotStateSubtype::calibration_data)] = {later, kCalibrationDataLength};
+  l[row(RobotStateSubtype::safety_data)] = {later, kSafetyDataLength};
+  l[row(RobotStateSubtype::tool_communication_info)] = {later, kToolCommunicationInfoLength};
+  l[row(RobotStateSubtype::tool_mode_info)] = {later, kToolModeInfoLength};
+  return l;
+}
+// By PrimaryVersion (v1_x, v3_0, v3_2, v3_5_plus).
+constexpr std::array<SubLayouts, 4> kSubLayouts{
+    sub_layouts_of(PrimaryVersion::v1_x), sub_layouts_of(PrimaryVersion::v3_0), sub_layouts_of(PrimaryVersion::v3_2),
+    sub_layouts_of(PrimaryVersion::v3_5_plus)};
+static_assert(kSubLayouts[0][0].min_length == kRobotModeWire[0] + kSubHeader);
+static_assert(kSubLayouts[0][4].min_length == kCartesianWire[0] + kSubHeader);
+static_assert(kSubLayouts[3][4].min_length == kCartesianWire[3] + kSubHeader);
+
+// What a later sub-package needs beyond its length (min_length checked): the euromap67 block
+// when its flag says so, and booleans of 0 or 1.
+bool later_layout_fits(std::uint8_t subtype, const std::uint8_t* payload, std::size_t sublen) {
   switch (static_cast<RobotStateSubtype>(subtype)) {
-    case RobotStateSubtype::masterboard_data: {
-      if (n < kMasterboardDataMinLength) return false;
-      constexpr std::size_t kEuromapFlag = kMasterboardDataMinLength - kSubHeader - 1;
-      return payload[kEuromapFlag] == 0 || n >= kMasterboardDataMinLength + 16;
-    }
-    case RobotStateSubtype::force_mode_data:
-      return n >= kForceModeDataLength;
+    case RobotStateSubtype::masterboard_data:
+      return payload[kMasterboardWire - 1] == 0 || sublen >= kMasterboardDataMinLength + 16;
     case RobotStateSubtype::additional_info:
-      return n >= kAdditionalInfoMinLength && is_bool(1) && is_bool(2);
-    case RobotStateSubtype::calibration_data:
-      return n >= kCalibrationDataLength;
-    case RobotStateSubtype::safety_data:
-      return n >= kSafetyDataLength;
+      return payload[1] <= 1 && payload[2] <= 1;
     case RobotStateSubtype::tool_communication_info:
-      return n >= kToolCommunicationInfoLength && is_bool(0);
-    case RobotStateSubtype::tool_mode_info:
-      return n >= kToolModeInfoLength;
+      return payload[0] <= 1;
     default:
-      return false;
+      return true;
   }
 }
 
-// Decodes the known payload of one sub-package; `sub` covers the payload only.
 // The optional's value for a fixed layout, engaged without value-initialising it again when the
 // last decode left one: the field lists of these layouts overwrite every member. `filled` notes
 // it, and the decoder disengages whatever this packet did not fill.
@@ -206,101 +221,87 @@ T& refill(std::optional<T>& o, std::uint8_t subtype, std::uint32_t& filled) {
   return o ? *o : o.emplace();
 }
 
-void decode_known(std::uint8_t subtype, ByteReader& sub, RobotStatePacket& out, std::uint32_t& filled) {
-  IgnoreNames<FieldReader> v{FieldReader{sub}};
-  const std::size_t sublen = sub.remaining() + kSubHeader;
+constexpr std::size_t kReadFailed = ~std::size_t{0};
+
+// Rare: a boolean byte other than 0 or 1 somewhere in `block`. Checked reads name the first one
+// and where it is, as field-by-field decoding would.
+template <typename S, typename Fields>
+[[gnu::cold, gnu::noinline]] WireError first_bad_boolean(Bytes block, std::size_t at, S& s, Fields fields) {
+  ByteReader again{block, at};
+  IgnoreNames<FieldReader> checked{FieldReader{again}};
+  fields(s, checked);
+  return again.error();
+}
+
+// Reads `fields` (`size` wire bytes, which the walk's length checks guarantee) from `payload`.
+// Returns the bytes read, or kReadFailed with `error` set.
+template <typename S, typename Fields>
+std::size_t read_layout(Bytes payload, std::size_t at, std::size_t size, S& s, Fields fields, WireError& error) {
+  BlockFieldReader v{payload.data()};
+  fields(s, v);
+  if (v.bad_boolean) [[unlikely]] {
+    error = first_bad_boolean(payload.first(size), at, s, fields);
+    return kReadFailed;
+  }
+  return size;
+}
+
+// Decodes the known layout at the start of `payload` (at absolute offset `at`), which the walk
+// has checked against kSubLayouts. Returns the bytes read, or kReadFailed with `error` set.
+std::size_t decode_known(std::uint8_t subtype, Bytes payload, std::size_t at, RobotStatePacket& out,
+                         std::uint32_t& filled, WireError& error) {
   switch (static_cast<RobotStateSubtype>(subtype)) {
-    case RobotStateSubtype::robot_mode_data:
-      // out.version was read from this sub-package's length before the walk.
-      if (sublen < robot_mode_data_length(PrimaryVersion::v1_x)) {
-        return sub.fail("robot mode data shorter than any layout");
+    case RobotStateSubtype::robot_mode_data: {
+      RobotModeData& m = out.robot_mode_data.emplace();
+      switch (out.version) {
+        case PrimaryVersion::v1_x:
+          return read_layout(payload, at, kRobotModeWire[0], m, kVersionFields<PrimaryVersion::v1_x>, error);
+        case PrimaryVersion::v3_0:
+          return read_layout(payload, at, kRobotModeWire[1], m, kVersionFields<PrimaryVersion::v3_0>, error);
+        case PrimaryVersion::v3_2:
+          return read_layout(payload, at, kRobotModeWire[2], m, kVersionFields<PrimaryVersion::v3_2>, error);
+        case PrimaryVersion::v3_5_plus:
+          return read_layout(payload, at, kRobotModeWire[3], m, kVersionFields<PrimaryVersion::v3_5_plus>, error);
       }
-      {
-        // The generation came from this length (generation_of), so its layout's bytes are there.
-        RobotModeData& m = out.robot_mode_data.emplace();
-        switch (out.version) {
-          case PrimaryVersion::v1_x:
-            return read_block(sub, kRobotModeWire[0], m, kVersionFields<PrimaryVersion::v1_x>);
-          case PrimaryVersion::v3_0:
-            return read_block(sub, kRobotModeWire[1], m, kVersionFields<PrimaryVersion::v3_0>);
-          case PrimaryVersion::v3_2:
-            return read_block(sub, kRobotModeWire[2], m, kVersionFields<PrimaryVersion::v3_2>);
-          case PrimaryVersion::v3_5_plus:
-            return read_block(sub, kRobotModeWire[3], m, kVersionFields<PrimaryVersion::v3_5_plus>);
-        }
-        return;
-      }
+      return 0;
+    }
     case RobotStateSubtype::joint_data:
-      if (sublen < kJointDataLength) return sub.fail("joint data shorter than 251 bytes");
-      read_fixed<kJointWire>(sub, refill(out.joint_data, subtype, filled), kJointFields);
-      return;
+      return read_layout(payload, at, kJointWire, refill(out.joint_data, subtype, filled), kJointFields, error);
     case RobotStateSubtype::tool_data:
-      if (sublen < kToolDataLength) return sub.fail("tool data shorter than 37 bytes");
-      read_fixed<kToolWire>(sub, refill(out.tool_data, subtype, filled), kToolFields);
-      return;
+      return read_layout(payload, at, kToolWire, refill(out.tool_data, subtype, filled), kToolFields, error);
     case RobotStateSubtype::cartesian_info:
-      // The packet's generation, not this length, picks the layout: the encoder writes it by
-      // the same rule, so a 1.x packet's longer cartesian info keeps its extra bytes opaque.
-      if (sublen < cartesian_info_length(out.version)) {
-        return sub.fail(out.version == PrimaryVersion::v1_x ? "cartesian info shorter than 53 bytes"
-                                                            : "cartesian info shorter than 101 bytes (3.0+ layout)");
-      }
       if (out.version == PrimaryVersion::v1_x) {
-        return read_block(sub, kCartesianWire[0], out.cartesian_info.emplace(), kVersionFields<PrimaryVersion::v1_x>);
+        return read_layout(payload, at, kCartesianWire[0], out.cartesian_info.emplace(),
+                           kVersionFields<PrimaryVersion::v1_x>, error);
       }
-      return read_block(sub, kCartesianWire[3], out.cartesian_info.emplace(),
-                        kVersionFields<PrimaryVersion::v3_5_plus>);
+      return read_layout(payload, at, kCartesianWire[3], out.cartesian_info.emplace(),
+                         kVersionFields<PrimaryVersion::v3_5_plus>, error);
     case RobotStateSubtype::kinematics_info:
-      if (sublen < kKinematicsInfoLength) return sub.fail("kinematics info shorter than 225 bytes");
-      read_fixed<kKinematicsWire>(sub, refill(out.kinematics_info, subtype, filled), kKinematicsFields);
-      return;
+      return read_layout(payload, at, kKinematicsWire, refill(out.kinematics_info, subtype, filled), kKinematicsFields,
+                         error);
     case RobotStateSubtype::configuration_data:
-      if (sublen < kConfigurationDataLength) {
-        return sub.fail("configuration data shorter than 445 bytes");
-      }
-      read_fixed<kConfigurationWire>(sub, refill(out.configuration_data, subtype, filled), kConfigurationFields);
-      return;
+      return read_layout(payload, at, kConfigurationWire, refill(out.configuration_data, subtype, filled),
+                         kConfigurationFields, error);
     case RobotStateSubtype::masterboard_data: {
-      if (sublen < kMasterboardDataMinLength) return sub.fail("masterboard data shorter than 68 bytes");
-      MasterboardData& m = out.masterboard_data.emplace();
-      // The euromap67 block is there only when the flag says so: one block either way, or
-      // field-by-field reads (and their error) when the flag promises more than was sent.
-      ByteReader probe = sub;
-      const Bytes rest = probe.take_rest();
-      const std::size_t size = rest[kMasterboardWire - 1] == 0 ? kMasterboardWire : kMasterboardEuromapWire;
-      if (rest.size() >= size) return read_block(sub, size, m, kMasterboardFields);
-      visit_fields(m, v);
-      return;
+      // later_layout_fits made sure the euromap67 block is there when the flag says so.
+      const std::size_t size = payload[kMasterboardWire - 1] == 0 ? kMasterboardWire : kMasterboardEuromapWire;
+      return read_layout(payload, at, size, out.masterboard_data.emplace(), kMasterboardFields, error);
     }
     case RobotStateSubtype::force_mode_data:
-      if (sublen < kForceModeDataLength) return sub.fail("force mode data shorter than 61 bytes");
-      read_fixed<kForceModeWire>(sub, out.force_mode_data.emplace(), kForceModeFields);
-      return;
+      return read_layout(payload, at, kForceModeWire, out.force_mode_data.emplace(), kForceModeFields, error);
     case RobotStateSubtype::additional_info:
-      if (sublen < kAdditionalInfoMinLength) return sub.fail("additional info shorter than 8 bytes");
-      read_fixed<kAdditionalInfoWire>(sub, out.additional_info.emplace(), kAdditionalInfoFields);
-      return;
+      return read_layout(payload, at, kAdditionalInfoWire, out.additional_info.emplace(), kAdditionalInfoFields, error);
     case RobotStateSubtype::calibration_data:
-      if (sublen < kCalibrationDataLength) return sub.fail("calibration data shorter than 53 bytes");
-      read_fixed<kCalibrationWire>(sub, out.calibration_data.emplace(), kCalibrationFields);
-      return;
+      return read_layout(payload, at, kCalibrationWire, out.calibration_data.emplace(), kCalibrationFields, error);
     case RobotStateSubtype::safety_data:
-      if (sublen < kSafetyDataLength) return sub.fail("safety data shorter than 43 bytes");
-      read_fixed<kSafetyWire>(sub, out.safety_data.emplace(), kSafetyFields);
-      return;
+      return read_layout(payload, at, kSafetyWire, out.safety_data.emplace(), kSafetyFields, error);
     case RobotStateSubtype::tool_communication_info:
-      if (sublen < kToolCommunicationInfoLength) {
-        return sub.fail("tool communication info shorter than 26 bytes");
-      }
-      read_fixed<kToolCommunicationWire>(sub, out.tool_communication_info.emplace(), kToolCommunicationFields);
-      return;
+      return read_layout(payload, at, kToolCommunicationWire, out.tool_communication_info.emplace(),
+                         kToolCommunicationFields, error);
     case RobotStateSubtype::tool_mode_info:
-      if (sublen < kToolModeInfoLength) return sub.fail("tool mode info shorter than 8 bytes");
-      read_fixed<kToolModeWire>(sub, out.tool_mode_info.emplace(), kToolModeFields);
-      return;
-    default:
-      return;
+      return read_layout(payload, at, kToolModeWire, out.tool_mode_info.emplace(), kToolModeFields, error);
   }
+  return 0;
 }
 
 // The controller generation of a ROBOT_STATE body, read before decoding because two layouts
@@ -546,44 +547,51 @@ Status decode_robot_state(Bytes packet, RobotStatePacket& out) {
     opaque_size += bytes.size();
     return true;
   };
+  // The walk reads the packet's bytes directly: each sub-package header and payload is
+  // bounds-checked once, then kSubLayouts says how to treat it (one row per subtype).
+  const SubLayouts& layouts = kSubLayouts[static_cast<std::size_t>(out.version)];
+  const std::uint8_t* const data = packet.data();
+  const std::size_t end = packet.size();
   const Status status = [&]() -> Status {
-    while (r.ok() && !r.at_end()) {
-      const std::size_t start = r.offset();
-      if (r.remaining() < kSubHeader) return WireError{"sub-package header truncated", start};
-      const Bytes head = r.take(kSubHeader);  // there, checked just above
-      const auto sublen = detail::load_big_endian<std::uint32_t>(head.data());
-      const auto subtype = head[4];
+    std::size_t at = kPacketHeader;
+    while (at != end) {
+      const std::size_t start = at;
+      if (end - at < kSubHeader) return WireError{"sub-package header truncated", start};
+      const auto sublen = detail::load_big_endian<std::uint32_t>(data + at);
+      const std::uint8_t subtype = data[at + 4];
+      at += kSubHeader;
       if (sublen < kSubHeader) return WireError{"sub-package length below 5", start};
-      if (sublen - kSubHeader > r.remaining()) {
-        return WireError{"sub-package length past the end of the packet", start};
-      }
-      const std::size_t payload_at = r.offset();
-      const Bytes payload = r.take(sublen - kSubHeader);  // there, checked just above
-      Bytes tail{};
-      if (is_known(subtype)) {
-        // A controller sends each at most once; a second copy of a core one would make the
-        // packet ambiguous. Of the later ones the first that fits is decoded, the rest kept.
+      if (sublen - kSubHeader > end - at) return WireError{"sub-package length past the end of the packet", start};
+      const std::size_t payload_at = at;
+      const Bytes payload{data + at, sublen - kSubHeader};
+      at += payload.size();
+      Bytes tail = payload;
+      if (subtype < layouts.size()) {
+        const SubLayout& layout = layouts[subtype];
         const auto bit = static_cast<std::uint32_t>(1U << subtype);
-        if (!is_core(subtype) && ((seen_known & bit) != 0 || !fits_later_layout(subtype, payload, out.version))) {
+        if (layout.kind == SubKind::core) {
+          // A controller sends each at most once; a second copy would make the packet ambiguous.
+          if ((seen_known & bit) != 0) return WireError{"duplicate sub-package", start};
+          if (sublen < layout.min_length) return WireError{layout.too_short, payload_at};
+        } else if (layout.kind == SubKind::opaque || (seen_known & bit) != 0 || sublen < layout.min_length ||
+                   !later_layout_fits(subtype, payload.data(), sublen)) {
+          // Of the later ones the first that fits is decoded, the rest kept whole.
           if (!keep(subtype, payload, true)) {
             return WireError{"more sub-packages or opaque bytes than RobotStatePacket holds", start};
           }
           continue;
         }
-        if ((seen_known & bit) != 0) return WireError{"duplicate sub-package", start};
         seen_known |= bit;
-        ByteReader sub{payload, payload_at};
-        decode_known(subtype, sub, out, filled);
-        if (!sub.ok()) return sub.status();
-        tail = sub.take_rest();  // bytes newer firmware appended
-      } else {
-        tail = payload;
+        WireError error;
+        const std::size_t used = decode_known(subtype, payload, payload_at, out, filled, error);
+        if (used == kReadFailed) return error;
+        tail = payload.subspan(used);  // bytes newer firmware appended
       }
       if (!keep(subtype, tail, false)) {
         return WireError{"more sub-packages or opaque bytes than RobotStatePacket holds", start};
       }
     }
-    return r.status();
+    return Status{};
   }();
   out.sub_package_count = count;
   out.opaque_size = opaque_size;
