@@ -4,7 +4,7 @@
 // tests/sim_model/driver_functions_model_test.cpp.
 
 #include "sim/urscript/urscript_builtins.hpp"
-#include "urscript_test_host.hpp"
+#include "urscript_test_run.hpp"
 
 #include <gtest/gtest.h>
 
@@ -34,21 +34,8 @@ ScriptRun run_on(RecordingHost& host, std::string_view text) {
   return r;
 }
 
-/// What `textmsg(expression)` prints after `setup` ran, on a fresh host.
-std::string print_driver_call(std::string_view expression, std::string_view setup = "") {
-  RecordingHost host;
-  const ScriptRun r = run_on(host, std::string(setup) + "textmsg(" + std::string(expression) + ")\n");
-  EXPECT_EQ(r.status, StepStatus::finished) << r.error;
-  return r.messages.size() == 1 ? r.messages[0] : "<" + std::to_string(r.messages.size()) + " messages>";
-}
-
 /// The runtime error of `text` (which must fail).
-std::string error_of(std::string_view text) {
-  RecordingHost host;
-  const ScriptRun r = run_on(host, text);
-  EXPECT_EQ(r.status, StepStatus::failed) << text;
-  return r.error;
-}
+std::string error_of(std::string_view text) { return std::string(test::runtime_error_of(text).message()); }
 
 bool contains(const std::string& text, std::string_view part) { return text.find(part) != std::string::npos; }
 
@@ -109,7 +96,7 @@ TEST(UrscriptDriverFunctions, EveryFunctionOnTheListIsKnown) {
 }
 
 TEST(UrscriptDriverFunctions, StepTimeIsTheCyclePeriod) {
-  EXPECT_EQ(print_driver_call("get_steptime()"), "0.008");
+  EXPECT_EQ(test::print1("get_steptime()"), "0.008");
   RecordingHost e_series(0.002);
   EXPECT_EQ(run_on(e_series, "textmsg(get_steptime())\n").messages.at(0), "0.002");
 }
@@ -190,17 +177,17 @@ TEST(UrscriptDriverFunctions, IsSteadyNeedsActualAndTargetAtRest) {
 }
 
 TEST(UrscriptDriverFunctions, InverseKinematicsHasSolutionAndSafetyLimits) {
-  EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(get_forward_kin())"), "True");
-  EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(p[5, 0, 0, 0, 0, 0])"), "False");
+  EXPECT_EQ(test::print1("get_inverse_kin_has_solution(get_forward_kin())"), "True");
+  EXPECT_EQ(test::print1("get_inverse_kin_has_solution(p[5, 0, 0, 0, 0, 0])"), "False");
   // A pose the flange reaches is reachable for a 10 cm TCP only if the flange can go 10 cm back.
-  EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(get_forward_kin(), tcp=p[0, 0, 0.1, 0, 0, 0])"), "True");
-  EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(p[1.6, 0.164, 0.3, 0, 1.5708, 0], tcp=p[0, 0, 0.5, 0, 0, 0])"),
+  EXPECT_EQ(test::print1("get_inverse_kin_has_solution(get_forward_kin(), tcp=p[0, 0, 0.1, 0, 0, 0])"), "True");
+  EXPECT_EQ(test::print1("get_inverse_kin_has_solution(p[1.6, 0.164, 0.3, 0, 1.5708, 0], tcp=p[0, 0, 0.5, 0, 0, 0])"),
             "True");
-  EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(p[1.6, 0.164, 0.3, 0, 1.5708, 0])"), "False");
-  EXPECT_EQ(print_driver_call("is_within_safety_limits([0, -1.5, 1.5, -1.5, -1.5, 0])"), "True");
-  EXPECT_EQ(print_driver_call("is_within_safety_limits([7, -1.5, 1.5, -1.5, -1.5, 0])"), "False");
-  EXPECT_EQ(print_driver_call("is_within_safety_limits(get_forward_kin())"), "True");
-  EXPECT_EQ(print_driver_call("is_within_safety_limits(p[5, 0, 0, 0, 0, 0])"), "False");
+  EXPECT_EQ(test::print1("get_inverse_kin_has_solution(p[1.6, 0.164, 0.3, 0, 1.5708, 0])"), "False");
+  EXPECT_EQ(test::print1("is_within_safety_limits([0, -1.5, 1.5, -1.5, -1.5, 0])"), "True");
+  EXPECT_EQ(test::print1("is_within_safety_limits([7, -1.5, 1.5, -1.5, -1.5, 0])"), "False");
+  EXPECT_EQ(test::print1("is_within_safety_limits(get_forward_kin())"), "True");
+  EXPECT_EQ(test::print1("is_within_safety_limits(p[5, 0, 0, 0, 0, 0])"), "False");
   EXPECT_TRUE(contains(error_of("x = get_inverse_kin_has_solution([1, 2])\n"), "get_inverse_kin_has_solution: pose"));
   EXPECT_TRUE(contains(error_of("x = is_within_safety_limits(1)\n"), "is_within_safety_limits: pose"));
 }
@@ -227,14 +214,14 @@ TEST(UrscriptDriverFunctions, PayloadIsStoredAndReadBack) {
 }
 
 TEST(UrscriptDriverFunctions, StringsAreBuiltAtRunTime) {
-  EXPECT_EQ(print_driver_call("str_cat(\"q=\", [1, 2.5])"), "q=[1, 2.5]");
-  EXPECT_EQ(print_driver_call("str_cat(str_cat(\"a\", 1), True)"), "a1True");
-  EXPECT_EQ(print_driver_call("to_str(1.5)"), "1.5");
-  EXPECT_EQ(print_driver_call("to_str(p[0, 0, 0.1, 0, 0, 0])"), "p[0, 0, 0.1, 0, 0, 0]");
-  EXPECT_EQ(print_driver_call("str_cat(\"a\", \"b\") == \"ab\""), "True");
-  EXPECT_EQ(print_driver_call("str_cat(\"a\", \"b\") == to_str(\"ab\")"), "True");
-  EXPECT_EQ(print_driver_call("length(str_cat(\"abc\", 12))"), "5");
-  EXPECT_EQ(print_driver_call("s", "s = str_cat(\"kept \", 1)\n"), "kept 1");
+  EXPECT_EQ(test::print1("str_cat(\"q=\", [1, 2.5])"), "q=[1, 2.5]");
+  EXPECT_EQ(test::print1("str_cat(str_cat(\"a\", 1), True)"), "a1True");
+  EXPECT_EQ(test::print1("to_str(1.5)"), "1.5");
+  EXPECT_EQ(test::print1("to_str(p[0, 0, 0.1, 0, 0, 0])"), "p[0, 0, 0.1, 0, 0, 0]");
+  EXPECT_EQ(test::print1("str_cat(\"a\", \"b\") == \"ab\""), "True");
+  EXPECT_EQ(test::print1("str_cat(\"a\", \"b\") == to_str(\"ab\")"), "True");
+  EXPECT_EQ(test::print1("length(str_cat(\"abc\", 12))"), "5");
+  EXPECT_EQ(test::print1("s", "s = str_cat(\"kept \", 1)\n"), "kept 1");
 }
 
 TEST(UrscriptDriverFunctions, AStringWhoseSlotWasReusedIsAnErrorNotAnotherString) {
@@ -250,8 +237,8 @@ TEST(UrscriptDriverFunctions, AStringWhoseSlotWasReusedIsAnErrorNotAnotherString
 }
 
 TEST(UrscriptDriverFunctions, ListLength) {
-  EXPECT_EQ(print_driver_call("get_list_length([1, 2, 3])"), "3");
-  EXPECT_EQ(print_driver_call("get_list_length([])"), "0");
+  EXPECT_EQ(test::print1("get_list_length([1, 2, 3])"), "3");
+  EXPECT_EQ(test::print1("get_list_length([])"), "0");
   EXPECT_EQ(error_of("x = get_list_length(\"abc\")\n"), "get_list_length: v must be a list, not string");
 }
 
@@ -368,7 +355,7 @@ TEST(UrscriptDriverFunctions, ModesAreSetAndEnded) {
 }
 
 TEST(UrscriptDriverFunctions, ToolContactAndDirectTorque) {
-  EXPECT_EQ(print_driver_call("tool_contact(direction=get_target_tcp_speed())"), "0");  // no contact is modelled
+  EXPECT_EQ(test::print1("tool_contact(direction=get_target_tcp_speed())"), "0");  // no contact is modelled
   RecordingHost host;
   const ScriptRun r = run_on(host, "direct_torque([0, 0, 0, 0, 0, 0], friction_comp=False)\n");
   EXPECT_EQ(r.status, StepStatus::finished) << r.error;

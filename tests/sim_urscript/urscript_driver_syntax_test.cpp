@@ -3,7 +3,7 @@
 
 #include "sim/urscript/urscript_lexer.hpp"
 #include "sim/urscript/urscript_parser.hpp"
-#include "urscript_test_host.hpp"
+#include "urscript_test_run.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,23 +14,6 @@ using test::RecordingHost;
 using urscript::ExprKind;
 using urscript::StmtKind;
 using urscript::TokenKind;
-
-std::vector<std::string> syntax_printed(std::string_view text) {
-  Program program = test::compile_or_fail(text);
-  RecordingHost host;
-  host.run(program);
-  EXPECT_EQ(program.status(), StepStatus::finished)
-      << (program.error() ? std::string(program.error()->message()) : std::string("still running"));
-  return host.messages;
-}
-
-ScriptError syntax_runtime_error(std::string_view text) {
-  Program program = test::compile_or_fail(text);
-  RecordingHost host;
-  host.run(program);
-  EXPECT_EQ(program.status(), StepStatus::failed);
-  return program.error() != nullptr ? *program.error() : ScriptError{};
-}
 
 int newlines(std::string_view text) {
   int n = 0;
@@ -51,8 +34,8 @@ TEST(UrscriptDriverSyntax, ParsesContinuationAfterABinaryOperatorAndAfterAssign)
 }
 
 TEST(UrscriptDriverSyntax, EvaluatesContinuedExpressions) {
-  EXPECT_EQ(syntax_printed("a = False\nb = True\nok = a or\n  b\ntextmsg(ok)\n"), std::vector<std::string>{"True"});
-  EXPECT_EQ(syntax_printed("x = # comment after the '='\n  2 *\n  3\ntextmsg(x)\n"), std::vector<std::string>{"6"});
+  EXPECT_EQ(test::printed("a = False\nb = True\nok = a or\n  b\ntextmsg(ok)\n"), std::vector<std::string>{"True"});
+  EXPECT_EQ(test::printed("x = # comment after the '='\n  2 *\n  3\ntextmsg(x)\n"), std::vector<std::string>{"6"});
 }
 
 TEST(UrscriptDriverSyntax, ParsesSeveralStatementsOnOneLine) {
@@ -65,8 +48,9 @@ TEST(UrscriptDriverSyntax, ParsesSeveralStatementsOnOneLine) {
 }
 
 TEST(UrscriptDriverSyntax, EvaluatesSeveralStatementsOnOneLine) {
-  EXPECT_EQ(syntax_printed("a = 1 b = a + 1 textmsg(a, b)\n"), std::vector<std::string>{"12"});
-  EXPECT_EQ(syntax_printed("def prog():\n  x = 2 y = 3 global z = x * y\n  textmsg(z)\nend\n"), std::vector<std::string>{"6"});
+  EXPECT_EQ(test::printed("a = 1 b = a + 1 textmsg(a, b)\n"), std::vector<std::string>{"12"});
+  EXPECT_EQ(test::printed("def prog():\n  x = 2 y = 3 global z = x * y\n  textmsg(z)\nend\n"),
+            std::vector<std::string>{"6"});
 }
 
 TEST(UrscriptDriverSyntax, ParsesAVariableNamedP) {
@@ -82,14 +66,14 @@ TEST(UrscriptDriverSyntax, ParsesAVariableNamedP) {
 }
 
 TEST(UrscriptDriverSyntax, EvaluatesAVariableNamedP) {
-  EXPECT_EQ(syntax_printed("p = [1.5, 2, 3]\np[0] = p[0] * 2\ntextmsg(p)\n"), std::vector<std::string>{"[3, 2, 3]"});
+  EXPECT_EQ(test::printed("p = [1.5, 2, 3]\np[0] = p[0] * 2\ntextmsg(p)\n"), std::vector<std::string>{"[3, 2, 3]"});
   // In a function with a parameter p.
-  EXPECT_EQ(syntax_printed("def scale(p, k):\n  p[1] = p[1] * k\n  return p\nend\ntextmsg(scale([1, 2], 5))\n"),
+  EXPECT_EQ(test::printed("def scale(p, k):\n  p[1] = p[1] * k\n  return p\nend\ntextmsg(scale([1, 2], 5))\n"),
             std::vector<std::string>{"[1, 10]"});
   // Without a variable p in scope, p[ with six numbers is a pose literal.
-  EXPECT_EQ(syntax_printed("textmsg(p[0.1, 0, 0, 0, 0, 0])\n"), std::vector<std::string>{"p[0.1, 0, 0, 0, 0, 0]"});
+  EXPECT_EQ(test::printed("textmsg(p[0.1, 0, 0, 0, 0, 0])\n"), std::vector<std::string>{"p[0.1, 0, 0, 0, 0, 0]"});
   // With one, a six-item p[...] is still a pose.
-  EXPECT_EQ(syntax_printed("p = [1]\nx = p[1, 2, 3, 4, 5, 6]\ntextmsg(x[5], p[0])\n"), std::vector<std::string>{"61"});
+  EXPECT_EQ(test::printed("p = [1]\nx = p[1, 2, 3, 4, 5, 6]\ntextmsg(x[5], p[0])\n"), std::vector<std::string>{"61"});
   const CompileResult no_p = compile_script("x = p[0]\n");
   ASSERT_FALSE(no_p.ok());
   EXPECT_EQ(no_p.error.message(), "a pose has 6 values (x, y, z, rx, ry, rz), this one has 1");
@@ -107,9 +91,9 @@ TEST(UrscriptDriverSyntax, ParsesALocalShadowingABuiltin) {
 
 TEST(UrscriptDriverSyntax, EvaluatesALocalShadowingABuiltin) {
   // The variable is read as a variable; a call of the same name still reaches the built-in.
-  EXPECT_EQ(syntax_printed("def f():\n  local length = 3\n  return length + length([1, 2])\nend\ntextmsg(f())\n"),
+  EXPECT_EQ(test::printed("def f():\n  local length = 3\n  return length + length([1, 2])\nend\ntextmsg(f())\n"),
             std::vector<std::string>{"5"});
-  EXPECT_EQ(syntax_printed("sqrt = 9\ntextmsg(sqrt(sqrt))\n"), std::vector<std::string>{"3"});
+  EXPECT_EQ(test::printed("sqrt = 9\ntextmsg(sqrt(sqrt))\n"), std::vector<std::string>{"3"});
 }
 
 TEST(UrscriptDriverSyntax, ParsesListArithmetic) {
@@ -122,22 +106,23 @@ TEST(UrscriptDriverSyntax, ParsesListArithmetic) {
 }
 
 TEST(UrscriptDriverSyntax, EvaluatesElementWiseListArithmetic) {
-  EXPECT_EQ(syntax_printed("textmsg([1, 2, 3] + [10, 20, 30])\n"), std::vector<std::string>{"[11, 22, 33]"});
-  EXPECT_EQ(syntax_printed("textmsg([1, 2] - [0.5, 4])\n"), std::vector<std::string>{"[0.5, -2]"});
-  EXPECT_EQ(syntax_printed("textmsg([1, 2.5] * 2)\n"), std::vector<std::string>{"[2, 5]"});
-  EXPECT_EQ(syntax_printed("textmsg(2 * [1, 2.5])\n"), std::vector<std::string>{"[2, 5]"});
-  EXPECT_EQ(syntax_printed("textmsg([1, 3] / 2)\n"), std::vector<std::string>{"[0.5, 1.5]"});
-  EXPECT_EQ(syntax_printed("q = [0, 0, 0, 0, 0, 1]\nqd = [1, 0, 0, 0, 0, 2]\ntextmsg(q + qd * 0.002)\n"),
+  EXPECT_EQ(test::printed("textmsg([1, 2, 3] + [10, 20, 30])\n"), std::vector<std::string>{"[11, 22, 33]"});
+  EXPECT_EQ(test::printed("textmsg([1, 2] - [0.5, 4])\n"), std::vector<std::string>{"[0.5, -2]"});
+  EXPECT_EQ(test::printed("textmsg([1, 2.5] * 2)\n"), std::vector<std::string>{"[2, 5]"});
+  EXPECT_EQ(test::printed("textmsg(2 * [1, 2.5])\n"), std::vector<std::string>{"[2, 5]"});
+  EXPECT_EQ(test::printed("textmsg([1, 3] / 2)\n"), std::vector<std::string>{"[0.5, 1.5]"});
+  EXPECT_EQ(test::printed("q = [0, 0, 0, 0, 0, 1]\nqd = [1, 0, 0, 0, 0, 2]\ntextmsg(q + qd * 0.002)\n"),
             std::vector<std::string>{"[0.002, 0, 0, 0, 0, 1.004]"});
-  EXPECT_EQ(syntax_printed("textmsg(p[1, 0, 0, 0, 0, 0] * 2)\n"), std::vector<std::string>{"p[2, 0, 0, 0, 0, 0]"});
+  EXPECT_EQ(test::printed("textmsg(p[1, 0, 0, 0, 0, 0] * 2)\n"), std::vector<std::string>{"p[2, 0, 0, 0, 0, 0]"});
 
-  ScriptError e = syntax_runtime_error("x = [1, 2, 3] + [1, 2]\n");
+  ScriptError e = test::runtime_error_of("x = [1, 2, 3] + [1, 2]\n");
   EXPECT_EQ(e.message(), "operator '+' on a list of 3 and a list of 2: the lengths differ");
-  EXPECT_EQ(syntax_runtime_error("x = 2 / [1, 2]\n").message(), "operator '/' is not defined for int and list");
-  EXPECT_EQ(syntax_runtime_error("x = [1, 2] + 1\n").message(), "operator '+' is not defined for list and int");
-  EXPECT_EQ(syntax_runtime_error("x = [1, 2] / 0\n").message(), "division by zero");
-  EXPECT_EQ(syntax_runtime_error("x = [True] * 2\n").message(), "operator '*' on a list that holds bools");
-  EXPECT_EQ(syntax_runtime_error("x = [2147483647] + [1]\n").message(), "integer overflow (URScript ints are 32-bit)");
+  EXPECT_EQ(test::runtime_error_of("x = 2 / [1, 2]\n").message(), "operator '/' is not defined for int and list");
+  EXPECT_EQ(test::runtime_error_of("x = [1, 2] + 1\n").message(), "operator '+' is not defined for list and int");
+  EXPECT_EQ(test::runtime_error_of("x = [1, 2] / 0\n").message(), "division by zero");
+  EXPECT_EQ(test::runtime_error_of("x = [True] * 2\n").message(), "operator '*' on a list that holds bools");
+  EXPECT_EQ(test::runtime_error_of("x = [2147483647] + [1]\n").message(),
+            "integer overflow (URScript ints are 32-bit)");
 }
 
 }  // namespace

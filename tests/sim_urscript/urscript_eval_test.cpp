@@ -1,6 +1,6 @@
 // Evaluation of URScript expressions, control flow, variables and functions.
 
-#include "urscript_test_host.hpp"
+#include "urscript_test_run.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,63 +11,38 @@ namespace {
 
 using test::RecordingHost;
 
-/// Runs a script to its end; returns what it printed with textmsg. Fails on a runtime error.
-std::vector<std::string> printed(std::string_view text) {
-  Program program = test::compile_or_fail(text);
-  RecordingHost host;
-  host.run(program);
-  EXPECT_EQ(program.status(), StepStatus::finished)
-      << (program.error() ? std::string(program.error()->message()) : std::string("still running"));
-  return host.messages;
-}
-
-std::string print1(std::string_view expression) {
-  const auto out = printed("textmsg(" + std::string(expression) + ")\n");
-  return out.size() == 1 ? out[0] : "<" + std::to_string(out.size()) + " messages>";
-}
-
-/// Runs a script that must stop with a runtime error; returns the error.
-ScriptError runtime_error(std::string_view text) {
-  Program program = test::compile_or_fail(text);
-  RecordingHost host;
-  host.run(program);
-  EXPECT_EQ(program.status(), StepStatus::failed);
-  EXPECT_EQ(host.ends, std::vector<ProgramEnd>{ProgramEnd::runtime_error});
-  return program.error() != nullptr ? *program.error() : ScriptError{};
-}
-
 TEST(UrscriptEval, IntAndFloatArithmetic) {
-  EXPECT_EQ(print1("1 + 2 * 3"), "7");
-  EXPECT_EQ(print1("(1 + 2) * 3"), "9");
-  EXPECT_EQ(print1("7 - 10"), "-3");
-  EXPECT_EQ(print1("-(2 + 3)"), "-5");
-  EXPECT_EQ(print1("7 % 3"), "1");
-  EXPECT_EQ(print1("-7 % 3"), "-1");  // sign of the dividend
-  EXPECT_EQ(print1("1 / 2"), "0.5");  // `/` divides as floats
-  EXPECT_EQ(print1("6 / 3"), "2");
-  EXPECT_EQ(print1("1.5 * 2"), "3");
-  EXPECT_EQ(print1("0.1 + 0.2"), "0.30000000000000004");  // shortest round-trip text
-  EXPECT_EQ(print1("2.5e-3"), "0.0025");
-  EXPECT_EQ(print1("7.5 % 2"), "1.5");
-  EXPECT_EQ(print1("2147483647"), "2147483647");
-  EXPECT_EQ(print1("-2147483647 - 1"), "-2147483648");
+  EXPECT_EQ(test::print1("1 + 2 * 3"), "7");
+  EXPECT_EQ(test::print1("(1 + 2) * 3"), "9");
+  EXPECT_EQ(test::print1("7 - 10"), "-3");
+  EXPECT_EQ(test::print1("-(2 + 3)"), "-5");
+  EXPECT_EQ(test::print1("7 % 3"), "1");
+  EXPECT_EQ(test::print1("-7 % 3"), "-1");  // sign of the dividend
+  EXPECT_EQ(test::print1("1 / 2"), "0.5");  // `/` divides as floats
+  EXPECT_EQ(test::print1("6 / 3"), "2");
+  EXPECT_EQ(test::print1("1.5 * 2"), "3");
+  EXPECT_EQ(test::print1("0.1 + 0.2"), "0.30000000000000004");  // shortest round-trip text
+  EXPECT_EQ(test::print1("2.5e-3"), "0.0025");
+  EXPECT_EQ(test::print1("7.5 % 2"), "1.5");
+  EXPECT_EQ(test::print1("2147483647"), "2147483647");
+  EXPECT_EQ(test::print1("-2147483647 - 1"), "-2147483648");
 }
 
 TEST(UrscriptEval, ComparisonAndBooleans) {
-  EXPECT_EQ(print1("1 < 2"), "True");
-  EXPECT_EQ(print1("2 <= 1.5"), "False");
-  EXPECT_EQ(print1("1 == 1.0"), "True");
-  EXPECT_EQ(print1("3 != 3"), "False");
-  EXPECT_EQ(print1("\"ab\" == \"ab\""), "True");
-  EXPECT_EQ(print1("[1, 2] == [1, 2]"), "True");
-  EXPECT_EQ(print1("p[1,2,3,0,0,0] == p[1,2,3,0,0,1]"), "False");
-  EXPECT_EQ(print1("not True or False"), "False");
-  EXPECT_EQ(print1("True and not False"), "True");
-  EXPECT_EQ(print1("1 < 2 and 2 < 3"), "True");
+  EXPECT_EQ(test::print1("1 < 2"), "True");
+  EXPECT_EQ(test::print1("2 <= 1.5"), "False");
+  EXPECT_EQ(test::print1("1 == 1.0"), "True");
+  EXPECT_EQ(test::print1("3 != 3"), "False");
+  EXPECT_EQ(test::print1("\"ab\" == \"ab\""), "True");
+  EXPECT_EQ(test::print1("[1, 2] == [1, 2]"), "True");
+  EXPECT_EQ(test::print1("p[1,2,3,0,0,0] == p[1,2,3,0,0,1]"), "False");
+  EXPECT_EQ(test::print1("not True or False"), "False");
+  EXPECT_EQ(test::print1("True and not False"), "True");
+  EXPECT_EQ(test::print1("1 < 2 and 2 < 3"), "True");
 }
 
 TEST(UrscriptEval, AndOrShortCircuit) {
-  const auto out = printed(
+  const auto out = test::printed(
       "def loud(v):\n  textmsg(\"called\")\n  return v\nend\n"
       "a = False and loud(True)\n"
       "b = True or loud(False)\n"
@@ -78,17 +53,17 @@ TEST(UrscriptEval, AndOrShortCircuit) {
 }
 
 TEST(UrscriptEval, ListsPosesAndIndexing) {
-  EXPECT_EQ(print1("[1, 2.5, True]"), "[1, 2.5, True]");
-  EXPECT_EQ(print1("p[0.1, 0, -0.2, 0, 3.14, 0]"), "p[0.1, 0, -0.2, 0, 3.14, 0]");
-  EXPECT_EQ(print1("[4, 5, 6][2]"), "6");
-  EXPECT_EQ(print1("p[1, 2, 3, 4, 5, 6][0]"), "1");
-  EXPECT_EQ(printed("q = [0, 0, 0]\nq[1] = 2.5\nq[2] = q[1] * 2\ntextmsg(q)\n"),
+  EXPECT_EQ(test::print1("[1, 2.5, True]"), "[1, 2.5, True]");
+  EXPECT_EQ(test::print1("p[0.1, 0, -0.2, 0, 3.14, 0]"), "p[0.1, 0, -0.2, 0, 3.14, 0]");
+  EXPECT_EQ(test::print1("[4, 5, 6][2]"), "6");
+  EXPECT_EQ(test::print1("p[1, 2, 3, 4, 5, 6][0]"), "1");
+  EXPECT_EQ(test::printed("q = [0, 0, 0]\nq[1] = 2.5\nq[2] = q[1] * 2\ntextmsg(q)\n"),
             std::vector<std::string>{"[0, 2.5, 5]"});
-  EXPECT_EQ(printed("x = p[0, 0, 0, 0, 0, 0]\nx[2] = 1\ntextmsg(x)\n"),
+  EXPECT_EQ(test::printed("x = p[0, 0, 0, 0, 0, 0]\nx[2] = 1\ntextmsg(x)\n"),
             std::vector<std::string>{"p[0, 0, 1, 0, 0, 0]"});
-  EXPECT_EQ(print1("length([1, 2, 3])"), "3");
+  EXPECT_EQ(test::print1("length([1, 2, 3])"), "3");
   // A list is a value: assigning copies it.
-  EXPECT_EQ(printed("a = [1, 2]\nb = a\nb[0] = 9\ntextmsg(a, b)\n"), std::vector<std::string>{"[1, 2][9, 2]"});
+  EXPECT_EQ(test::printed("a = [1, 2]\nb = a\nb[0] = 9\ntextmsg(a, b)\n"), std::vector<std::string>{"[1, 2][9, 2]"});
 }
 
 TEST(UrscriptEval, IfElifElseAndWhile) {
@@ -109,10 +84,10 @@ TEST(UrscriptEval, IfElifElseAndWhile) {
       "  textmsg(\"total=\", total)\n"
       "  textmsg(\"i=\", i)\n"
       "end\n";
-  EXPECT_EQ(printed(script), (std::vector<std::string>{"total=16", "i=9"}));  // 1+3+5+7
-  EXPECT_EQ(printed("if False:\n textmsg(1)\nelif False:\n textmsg(2)\nelse:\n textmsg(3)\nend\n"),
+  EXPECT_EQ(test::printed(script), (std::vector<std::string>{"total=16", "i=9"}));  // 1+3+5+7
+  EXPECT_EQ(test::printed("if False:\n textmsg(1)\nelif False:\n textmsg(2)\nelse:\n textmsg(3)\nend\n"),
             std::vector<std::string>{"3"});
-  EXPECT_EQ(printed("x = 5\nif x > 1: textmsg(\"one line\") end\n"), std::vector<std::string>{"one line"});
+  EXPECT_EQ(test::printed("x = 5\nif x > 1: textmsg(\"one line\") end\n"), std::vector<std::string>{"one line"});
 }
 
 TEST(UrscriptEval, FunctionsDefaultsKeywordsAndRecursion) {
@@ -140,46 +115,46 @@ TEST(UrscriptEval, FunctionsDefaultsKeywordsAndRecursion) {
       "  textmsg(fact(10))\n"
       "  textmsg(fib(15))\n"
       "end\n";
-  EXPECT_EQ(printed(script), (std::vector<std::string>{"6", "30", "7", "3.5", "3628800", "610"}));
+  EXPECT_EQ(test::printed(script), (std::vector<std::string>{"6", "30", "7", "3.5", "3628800", "610"}));
 }
 
 TEST(UrscriptEval, ScopingFollowsUrscriptRules) {
   // First-level variables of the program are global, even when declared `local`.
-  EXPECT_EQ(printed("def prog():\n  local a = 0\n  def f():\n    a = 1\n  end\n  f()\n  textmsg(a)\nend\n"),
+  EXPECT_EQ(test::printed("def prog():\n  local a = 0\n  def f():\n    a = 1\n  end\n  f()\n  textmsg(a)\nend\n"),
             std::vector<std::string>{"1"});
   // `local` inside a function masks the global.
-  EXPECT_EQ(printed("def prog():\n  global a = 0\n  def f():\n    local a = 1\n    return a\n  end\n"
-                    "  textmsg(f(), a)\nend\n"),
+  EXPECT_EQ(test::printed("def prog():\n  global a = 0\n  def f():\n    local a = 1\n    return a\n  end\n"
+                          "  textmsg(f(), a)\nend\n"),
             std::vector<std::string>{"10"});
   // `global` inside a function creates a global visible to the program.
-  EXPECT_EQ(printed("def prog():\n  def f():\n    global made = 7\n  end\n  f()\n  textmsg(made)\nend\n"),
+  EXPECT_EQ(test::printed("def prog():\n  def f():\n    global made = 7\n  end\n  f()\n  textmsg(made)\nend\n"),
             std::vector<std::string>{"7"});
   // A free variable that is not a global is local to its function.
-  EXPECT_EQ(printed("def prog():\n  def f():\n    tmp = 3\n    return tmp\n  end\n  textmsg(f())\nend\n"),
+  EXPECT_EQ(test::printed("def prog():\n  def f():\n    tmp = 3\n    return tmp\n  end\n  textmsg(f())\nend\n"),
             std::vector<std::string>{"3"});
   // Each call has its own locals.
-  EXPECT_EQ(printed("def prog():\n  def down(n):\n    local here = n\n    if n > 0:\n      down(n - 1)\n"
-                    "    end\n    textmsg(here)\n  end\n  down(2)\nend\n"),
+  EXPECT_EQ(test::printed("def prog():\n  def down(n):\n    local here = n\n    if n > 0:\n      down(n - 1)\n"
+                          "    end\n    textmsg(here)\n  end\n  down(2)\nend\n"),
             (std::vector<std::string>{"0", "1", "2"}));
 }
 
 TEST(UrscriptEval, MathFunctions) {
-  EXPECT_EQ(print1("sqrt(16)"), "4");
-  EXPECT_EQ(print1("norm(-3)"), "3");
-  EXPECT_EQ(print1("norm(-2.5)"), "2.5");
-  EXPECT_EQ(print1("norm([3, 4])"), "5");
-  EXPECT_EQ(print1("sin(0)"), "0");
-  EXPECT_EQ(print1("cos(0)"), "1");
-  EXPECT_EQ(print1("atan2(1, 1) * 4"), "3.141592653589793");
-  EXPECT_EQ(print1("pow(2, 10)"), "1024");
-  EXPECT_EQ(print1("floor(2.7)"), "2");
-  EXPECT_EQ(print1("ceil(2.1)"), "3");
-  EXPECT_EQ(print1("r2d(d2r(90))"), "90");
+  EXPECT_EQ(test::print1("sqrt(16)"), "4");
+  EXPECT_EQ(test::print1("norm(-3)"), "3");
+  EXPECT_EQ(test::print1("norm(-2.5)"), "2.5");
+  EXPECT_EQ(test::print1("norm([3, 4])"), "5");
+  EXPECT_EQ(test::print1("sin(0)"), "0");
+  EXPECT_EQ(test::print1("cos(0)"), "1");
+  EXPECT_EQ(test::print1("atan2(1, 1) * 4"), "3.141592653589793");
+  EXPECT_EQ(test::print1("pow(2, 10)"), "1024");
+  EXPECT_EQ(test::print1("floor(2.7)"), "2");
+  EXPECT_EQ(test::print1("ceil(2.1)"), "3");
+  EXPECT_EQ(test::print1("r2d(d2r(90))"), "90");
 }
 
 TEST(UrscriptEval, PoseFunctionsHaveUrscriptSemantics) {
   // pose_add: positions added, rotations composed.
-  EXPECT_EQ(print1("pose_add(p[.2,.5,.1,1.57,0,0], p[.2,.5,.6,1.57,0,0])"), "p[0.4, 1, 0.7, 3.14, 0, 0]");
+  EXPECT_EQ(test::print1("pose_add(p[.2,.5,.1,1.57,0,0], p[.2,.5,.6,1.57,0,0])"), "p[0.4, 1, 0.7, 3.14, 0, 0]");
   const auto pose_of = [](std::string_view expression) {
     Program program = test::compile_or_fail("x = " + std::string(expression) +
                                             "\ntextmsg(x[0], \" \")\ntextmsg(x[1])\ntextmsg(x[2])\ntextmsg(x[3])\n");
@@ -207,7 +182,7 @@ TEST(UrscriptEval, PoseFunctionsHaveUrscriptSemantics) {
 }
 
 TEST(UrscriptEval, KinematicsRoundTrip) {
-  const auto out = printed(
+  const auto out = test::printed(
       "q = [0.3, -1.1, 1.4, -1.8, -1.4, 0.5]\n"
       "x = get_forward_kin(q)\n"
       "back = get_inverse_kin(x, qnear=q)\n"
@@ -219,31 +194,32 @@ TEST(UrscriptEval, KinematicsRoundTrip) {
 }
 
 TEST(UrscriptEval, RuntimeErrorsStopTheProgramWithAPlace) {
-  ScriptError e = runtime_error("x = [1, 2, 3]\ntextmsg(x[3])\n");
+  ScriptError e = test::runtime_error_of("x = [1, 2, 3]\ntextmsg(x[3])\n");
   EXPECT_EQ(e.line, 2);
   EXPECT_EQ(e.column, 10);
   EXPECT_EQ(e.message(), "index 3 out of range for a list of 3");
-  EXPECT_EQ(runtime_error("x = 1 + True\n").message(), "operator '+' is not defined for int and bool");
-  EXPECT_EQ(runtime_error("x = \"a\" + \"b\"\n").message(), "operator '+' is not defined for string and string");
-  EXPECT_EQ(runtime_error("if 1:\n  sync()\nend\n").message(), "a condition must be a bool, not int");
-  EXPECT_EQ(runtime_error("x = 2147483647 + 1\n").message(), "integer overflow (URScript ints are 32-bit)");
-  EXPECT_EQ(runtime_error("x = 1 / 0\n").message(), "division by zero");
-  EXPECT_EQ(runtime_error("x = 1 % 0\n").message(), "integer modulo by zero");
-  EXPECT_EQ(runtime_error("x = [1, 2][1.0]\n").message(), "an index must be an int, not float");
-  EXPECT_EQ(runtime_error("x = sqrt(-1)\n").message(), "sqrt: argument -1 is negative");
-  EXPECT_EQ(runtime_error("def f():\n  return\nend\nx = f()\n").message(),
+  EXPECT_EQ(test::runtime_error_of("x = 1 + True\n").message(), "operator '+' is not defined for int and bool");
+  EXPECT_EQ(test::runtime_error_of("x = \"a\" + \"b\"\n").message(),
+            "operator '+' is not defined for string and string");
+  EXPECT_EQ(test::runtime_error_of("if 1:\n  sync()\nend\n").message(), "a condition must be a bool, not int");
+  EXPECT_EQ(test::runtime_error_of("x = 2147483647 + 1\n").message(), "integer overflow (URScript ints are 32-bit)");
+  EXPECT_EQ(test::runtime_error_of("x = 1 / 0\n").message(), "division by zero");
+  EXPECT_EQ(test::runtime_error_of("x = 1 % 0\n").message(), "integer modulo by zero");
+  EXPECT_EQ(test::runtime_error_of("x = [1, 2][1.0]\n").message(), "an index must be an int, not float");
+  EXPECT_EQ(test::runtime_error_of("x = sqrt(-1)\n").message(), "sqrt: argument -1 is negative");
+  EXPECT_EQ(test::runtime_error_of("def f():\n  return\nend\nx = f()\n").message(),
             "cannot assign to 'x': the expression has no value");
-  EXPECT_EQ(runtime_error("def f(n):\n  return f(n + 1)\nend\nf(0)\n").message(),
+  EXPECT_EQ(test::runtime_error_of("def f(n):\n  return f(n + 1)\nend\nf(0)\n").message(),
             "recursion too deep: more than 64 nested calls");
-  EXPECT_EQ(runtime_error("def prog():\n  if False:\n    y = 1\n  end\n  textmsg(y)\nend\n").message(),
+  EXPECT_EQ(test::runtime_error_of("def prog():\n  if False:\n    y = 1\n  end\n  textmsg(y)\nend\n").message(),
             "variable 'y' has no value (not assigned yet, or assigned from a call that returns nothing)");
-  EXPECT_EQ(runtime_error("x = [\"a\"]\n").message(), "list item 0 is a string; lists hold numbers or bools");
-  EXPECT_EQ(runtime_error("x = get_inverse_kin(p[5, 5, 5, 0, 0, 0])\n").message(),
+  EXPECT_EQ(test::runtime_error_of("x = [\"a\"]\n").message(), "list item 0 is a string; lists hold numbers or bools");
+  EXPECT_EQ(test::runtime_error_of("x = get_inverse_kin(p[5, 5, 5, 0, 0, 0])\n").message(),
             "get_inverse_kin: the pose is out of reach (no inverse kinematics solution)");
 }
 
 TEST(UrscriptEval, HaltEndsTheProgram) {
-  const auto out = printed("textmsg(1)\nhalt\ntextmsg(2)\n");
+  const auto out = test::printed("textmsg(1)\nhalt\ntextmsg(2)\n");
   EXPECT_EQ(out, std::vector<std::string>{"1"});
 }
 
