@@ -300,29 +300,18 @@ struct PrimaryJsonFields {
 
 // Every field of the struct, whatever the packet's generation (fields it lacks read 0), as
 // decode --json always printed them: the list walked for the newest layout.
-template <typename Data, typename... Version>
-Json fields_json(const Data& data, Version... version) {
+template <typename Data>
+Json fields_json(const Data& data) {
   PrimaryJsonFields walk;
-  ur::visit_fields(data, version..., walk);
+  ur::visit_layout(data, ur::PrimaryVersion::v3_5_plus, walk);
   return std::move(walk.j);
 }
 
 Json robot_state_json(const ur::RobotStatePacket& s, std::size_t length) {
-  constexpr ur::PrimaryVersion kNewest = ur::PrimaryVersion::v3_5_plus;
   Json j{{"type", 16}, {"length", length}, {"version", std::string(ur::to_string(s.version))}};
-  if (const auto& m = s.robot_mode_data) j["robot_mode_data"] = fields_json(*m, kNewest);
-  if (const auto& d = s.joint_data) j["joint_data"] = fields_json(*d);
-  if (const auto& t = s.tool_data) j["tool_data"] = fields_json(*t);
-  if (const auto& c = s.cartesian_info) j["cartesian_info"] = fields_json(*c, kNewest);
-  if (const auto& k = s.kinematics_info) j["kinematics_info"] = fields_json(*k);
-  if (const auto& c = s.configuration_data) j["configuration_data"] = fields_json(*c);
-  if (const auto& m = s.masterboard_data) j["masterboard_data"] = fields_json(*m);
-  if (const auto& f = s.force_mode_data) j["force_mode_data"] = fields_json(*f);
-  if (const auto& a = s.additional_info) j["additional_info"] = fields_json(*a);
-  if (const auto& c = s.calibration_data) j["calibration_data"] = fields_json(*c);
-  if (const auto& d = s.safety_data) j["safety_data"] = fields_json(*d);
-  if (const auto& t = s.tool_communication_info) j["tool_communication_info"] = fields_json(*t);
-  if (const auto& t = s.tool_mode_info) j["tool_mode_info"] = fields_json(*t);
+  ur::visit_sub_packages(s, [&](ur::RobotStateSubtype, std::string_view name, const auto& sub_package) {
+    if (sub_package) j[std::string(name)] = fields_json(*sub_package);
+  });
   Json sub = Json::array();
   for (std::size_t i = 0; i < s.sub_package_count; ++i) {
     sub.push_back(Json{{"type", s.order[i].subtype}, {"opaque_bytes", s.order[i].opaque_length}});

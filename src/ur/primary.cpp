@@ -331,96 +331,23 @@ PrimaryVersion generation_of(ByteReader r) {
 }
 
 bool has_sub_package(const RobotStatePacket& state, RobotStateSubtype subtype) {
-  switch (subtype) {
-    case RobotStateSubtype::robot_mode_data:
-      return state.robot_mode_data.has_value();
-    case RobotStateSubtype::joint_data:
-      return state.joint_data.has_value();
-    case RobotStateSubtype::tool_data:
-      return state.tool_data.has_value();
-    case RobotStateSubtype::cartesian_info:
-      return state.cartesian_info.has_value();
-    case RobotStateSubtype::kinematics_info:
-      return state.kinematics_info.has_value();
-    case RobotStateSubtype::configuration_data:
-      return state.configuration_data.has_value();
-    case RobotStateSubtype::masterboard_data:
-      return state.masterboard_data.has_value();
-    case RobotStateSubtype::force_mode_data:
-      return state.force_mode_data.has_value();
-    case RobotStateSubtype::additional_info:
-      return state.additional_info.has_value();
-    case RobotStateSubtype::calibration_data:
-      return state.calibration_data.has_value();
-    case RobotStateSubtype::safety_data:
-      return state.safety_data.has_value();
-    case RobotStateSubtype::tool_communication_info:
-      return state.tool_communication_info.has_value();
-    case RobotStateSubtype::tool_mode_info:
-      return state.tool_mode_info.has_value();
-    default:
-      return false;
-  }
+  bool has = false;
+  visit_sub_packages(state, [&](RobotStateSubtype t, std::string_view, const auto& o) {
+    if (t == subtype) has = o.has_value();
+  });
+  return has;
 }
 
+// Writes the fields of a known sub-package; false when `state` does not hold it.
 bool encode_known(std::uint8_t subtype, const RobotStatePacket& state, PrimaryVersion version, ByteWriter& w) {
   IgnoreNames<FieldWriter> v{FieldWriter{w}};
-  switch (static_cast<RobotStateSubtype>(subtype)) {
-    case RobotStateSubtype::robot_mode_data:
-      if (!state.robot_mode_data) return false;
-      visit_fields(*state.robot_mode_data, version, v);
-      return true;
-    case RobotStateSubtype::joint_data:
-      if (!state.joint_data) return false;
-      visit_fields(*state.joint_data, v);
-      return true;
-    case RobotStateSubtype::tool_data:
-      if (!state.tool_data) return false;
-      visit_fields(*state.tool_data, v);
-      return true;
-    case RobotStateSubtype::cartesian_info:
-      if (!state.cartesian_info) return false;
-      visit_fields(*state.cartesian_info, version, v);
-      return true;
-    case RobotStateSubtype::kinematics_info:
-      if (!state.kinematics_info) return false;
-      visit_fields(*state.kinematics_info, v);
-      return true;
-    case RobotStateSubtype::configuration_data:
-      if (!state.configuration_data) return false;
-      visit_fields(*state.configuration_data, v);
-      return true;
-    case RobotStateSubtype::masterboard_data:
-      if (!state.masterboard_data) return false;
-      visit_fields(*state.masterboard_data, v);
-      return true;
-    case RobotStateSubtype::force_mode_data:
-      if (!state.force_mode_data) return false;
-      visit_fields(*state.force_mode_data, v);
-      return true;
-    case RobotStateSubtype::additional_info:
-      if (!state.additional_info) return false;
-      visit_fields(*state.additional_info, v);
-      return true;
-    case RobotStateSubtype::calibration_data:
-      if (!state.calibration_data) return false;
-      visit_fields(*state.calibration_data, v);
-      return true;
-    case RobotStateSubtype::safety_data:
-      if (!state.safety_data) return false;
-      visit_fields(*state.safety_data, v);
-      return true;
-    case RobotStateSubtype::tool_communication_info:
-      if (!state.tool_communication_info) return false;
-      visit_fields(*state.tool_communication_info, v);
-      return true;
-    case RobotStateSubtype::tool_mode_info:
-      if (!state.tool_mode_info) return false;
-      visit_fields(*state.tool_mode_info, v);
-      return true;
-    default:
-      return false;
-  }
+  bool written = false;
+  visit_sub_packages(state, [&](RobotStateSubtype t, std::string_view, const auto& o) {
+    if (static_cast<std::uint8_t>(t) != subtype || !o) return;
+    visit_layout(*o, version, v);
+    written = true;
+  });
+  return written;
 }
 
 }  // namespace

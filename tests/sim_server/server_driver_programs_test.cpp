@@ -5,6 +5,7 @@
 // per cycle, a script-command socket with 26, and RTDE input registers. The arm is observed
 // through RTDE outputs, the program's messages on the primary port. CB3 and e-Series.
 
+#include "rtde_test_client.hpp"
 #include "server_test_client.hpp"
 #include "socket_test_server.hpp"
 
@@ -31,83 +32,14 @@ using testing::big_endian;
 using testing::Connection;
 using testing::loopback_config;
 using testing::Peer;
+using testing::recipe_of;
+using testing::RtdeTestClient;
 using testing::SocketTestServer;
 using testing::wait_until;
 
 constexpr double kPi = 3.14159265358979323846;
 
 // ---- the clients --------------------------------------------------------------------------------
-
-/// A protocol-2 RTDE client over loopback, as a driver uses it: one output recipe, input recipes.
-class DriverRtde {
- public:
-  explicit DriverRtde(std::uint16_t port) : c_{port} {
-    std::array<std::uint8_t, 16> b{};
-    send(b, *ur::encode_request_protocol_version(2, b));
-    reply();
-  }
-  ur::RtdeRecipe setup_outputs(std::string_view names, double hz) {
-    std::array<std::uint8_t, 8192> b{};
-    send(b, *ur::encode_setup_outputs({hz, names}, 2, b));
-    return decode_setup(ur::RtdeMessageType::setup_outputs);
-  }
-  ur::RtdeRecipe setup_inputs(std::string_view names) {
-    std::array<std::uint8_t, 8192> b{};
-    send(b, *ur::encode_setup_inputs(names, b));
-    return decode_setup(ur::RtdeMessageType::setup_inputs);
-  }
-  void start() {
-    std::array<std::uint8_t, 16> b{};
-    send(b, *ur::encode_empty_request(ur::RtdeMessageType::start, b));
-    reply();
-  }
-  bool send_data(const ur::RtdeRecipe& recipe, const ur::RtdeDataPackage& values) {
-    std::array<std::uint8_t, 1024> b{};
-    const auto n = ur::encode_data_package(recipe, values, 2, b);
-    return n.ok() && send(b, *n);
-  }
-  /// The newest output package, decoded by `recipe`: what has queued up is skipped, as a driver
-  /// that fell behind on a loaded machine answers the latest state, not a backlog.
-  std::optional<ur::RtdeDataPackage> next_data(const ur::RtdeRecipe& recipe) {
-    std::optional<std::vector<std::uint8_t>> newest;
-    while (auto p = c_.read_packet(2, 0)) {
-      if ((*p)[2] == 'U') newest = std::move(p);
-    }
-    for (int i = 0; i < 100 && !newest; ++i) {
-      auto p = c_.read_packet(2);
-      if (!p) return std::nullopt;
-      if ((*p)[2] == 'U') newest = std::move(p);
-    }
-    ur::RtdeDataPackage data{};
-    if (!newest || !ur::decode_data_package(*newest, recipe, 2, data).ok()) return std::nullopt;
-    return data;
-  }
-
- private:
-  template <std::size_t N>
-  bool send(const std::array<std::uint8_t, N>& b, std::size_t n) {
-    return c_.send(std::string_view{reinterpret_cast<const char*>(b.data()), n});
-  }
-  std::vector<std::uint8_t> reply() {
-    for (int i = 0; i < 10000; ++i) {
-      auto p = c_.read_packet(2);
-      if (!p) return {};
-      if ((*p)[2] != 'U' && (*p)[2] != 'M') return *p;
-    }
-    return {};
-  }
-  ur::RtdeRecipe decode_setup(ur::RtdeMessageType type) {
-    const std::vector<std::uint8_t> answer = reply();
-    const auto decoded = ur::decode_setup_reply(answer, type, 2);
-    EXPECT_TRUE(decoded.ok());
-    if (!decoded.ok()) return {};
-    const auto recipe = ur::recipe_from_types(decoded->recipe_id, decoded->types);
-    EXPECT_TRUE(recipe.ok()) << decoded->types;
-    return recipe.ok() ? *recipe : ur::RtdeRecipe{};
-  }
-
-  Connection c_;
-};
 
 /// The primary connection a driver keeps open: it sends the program and controller commands, and
 /// a reader thread collects every robot message's text (runtime exceptions apart).
@@ -306,8 +238,8 @@ TEST_P(DriverPrograms, ClientLibraryStyleReverseSocketServoTracksAStreamAndStops
   server.start();
   SocketTestServer client;  // the driver's reverse and script-command servers, port 0
   ASSERT_TRUE(client.ok());
-  DriverRtde rtde{server.port(ServerPort::rtde)};
-  const ur::RtdeRecipe state = rtde.setup_outputs(kStateRecipe, hz);
+  RtdeTestClient rtde{server.port(ServerPort::rtde)};
+  const ur::RtdeRecipe state = recipe_of(rtde.setup_outputs(kStateRecipe, hz));
   ASSERT_NE(state.id, 0);
   rtde.start();
   PrimaryLink primary{server.port(ServerPort::primary)};
@@ -329,9 +261,9 @@ TEST_P(DriverPrograms, ClientLibraryStyleReverseSocketServoTracksAStreamAndStops
   // Packages the server queued before the program started may still be on their way (its I/O
   // thread sends them after the cycle, later on a loaded machine): start at the first one that
   // shows the program playing.
-  auto first = rtde.next_data(state);
+  auto first = rtde.newest_data(state);
   for (int i = 0; i < 1000 && first && first->values[4].as_uint32() != kRuntimePlaying; ++i) {
-    first = rtde.next_data(state);
+    first = rtde.newest_data(state);
   }
   ASSERT_TRUE(first);
   ASSERT_EQ(first->values[4].as_uint32(), kRuntimePlaying) << "the program never showed as playing";
@@ -350,7 +282,7 @@ TEST_P(DriverPrograms, ClientLibraryStyleReverseSocketServoTracksAStreamAndStops
   bool script_command_sent = false;
   std::int32_t command_ack = 0;
   for (;;) {
-    auto data = rtde.next_data(state);
+    auto data = rtde.newest_data(state);
     ASSERT_TRUE(data);
     const double t = data->values[0].as_double() - t0;
     command_ack = data->values[5].as_int32();
@@ -389,7 +321,7 @@ TEST_P(DriverPrograms, ClientLibraryStyleReverseSocketServoTracksAStreamAndStops
   // while the program still runs (the keep-alive lasts 1 s), then the keep-alive ends it.
   bool at_rest_while_running = false;
   for (int i = 0; i < static_cast<int>(3 * hz); ++i) {
-    auto data = rtde.next_data(state);
+    auto data = rtde.newest_data(state);
     ASSERT_TRUE(data);
     double speed = 0.0;
     for (std::size_t j = 0; j < 6; ++j) speed = std::max(speed, std::abs(data->values[2].as_double(j)));
@@ -457,11 +389,11 @@ constexpr std::string_view kRtdeStateRecipe =
 
 struct RtdeDriver {
   explicit RtdeDriver(SimServer& server, double hz) : rtde{server.port(ServerPort::rtde)} {
-    state = rtde.setup_outputs(kRtdeStateRecipe, hz);
-    watchdog_only = rtde.setup_inputs("input_int_register_0");
-    command = rtde.setup_inputs(
+    state = recipe_of(rtde.setup_outputs(kRtdeStateRecipe, hz));
+    watchdog_only = recipe_of(rtde.setup_inputs("input_int_register_0"));
+    command = recipe_of(rtde.setup_inputs(
         "input_int_register_0,input_int_register_1,input_double_register_0,input_double_register_1,"
-        "input_double_register_2,input_double_register_3,input_double_register_4,input_double_register_5");
+        "input_double_register_2,input_double_register_3,input_double_register_4,input_double_register_5"));
   }
   /// Sends one command package.
   bool send(std::int32_t cmd, std::int32_t seq, const std::array<double, 6>& v) {
@@ -473,7 +405,7 @@ struct RtdeDriver {
     for (std::size_t j = 0; j < 6; ++j) values.values[2 + j].real[0] = v[j];
     return rtde.send_data(command, values);
   }
-  DriverRtde rtde;
+  RtdeTestClient rtde;
   ur::RtdeRecipe state{};
   ur::RtdeRecipe watchdog_only{};
   ur::RtdeRecipe command{};
@@ -503,7 +435,7 @@ TEST_P(DriverPrograms, UrRtdeStyleRegistersDriveMoveJSpeedLServoJAndStopScript) 
   driver.rtde.start();
   PrimaryLink primary{server.port(ServerPort::primary)};
   ASSERT_TRUE(primary.ok());
-  auto first = driver.rtde.next_data(driver.state);
+  auto first = driver.rtde.newest_data(driver.state);
   ASSERT_TRUE(first);
   const std::array<double, 6> home = joints(*first);
   ASSERT_TRUE(driver.send(0, 0, home));
@@ -513,7 +445,7 @@ TEST_P(DriverPrograms, UrRtdeStyleRegistersDriveMoveJSpeedLServoJAndStopScript) 
   // Every phase runs as ur_rtde's loop does: one input package per output package (per cycle).
   std::optional<ur::RtdeDataPackage> data;
   auto cycle = [&](std::int32_t cmd, std::int32_t seq, const std::array<double, 6>& v) {
-    data = driver.rtde.next_data(driver.state);
+    data = driver.rtde.newest_data(driver.state);
     return data && driver.send(cmd, seq, v);
   };
   for (int i = 0; i < static_cast<int>(5 * hz) && !primary.said("rtde_control: ready"); ++i) {
@@ -618,21 +550,21 @@ TEST_P(DriverPrograms, UrRtdeStyleWatchdogStopsTheProgramWhenTheClientStopsWriti
   RtdeDriver driver{server, hz};
   driver.rtde.start();
   PrimaryLink primary{server.port(ServerPort::primary)};
-  auto first = driver.rtde.next_data(driver.state);
+  auto first = driver.rtde.newest_data(driver.state);
   ASSERT_TRUE(first);
   const std::array<double, 6> home = joints(*first);
   ASSERT_TRUE(driver.send(0, 0, home));
   ASSERT_TRUE(primary.send(kRtdeControl));
   std::optional<ur::RtdeDataPackage> data;
   for (int i = 0; i < static_cast<int>(5 * hz) && !primary.said("rtde_control: ready"); ++i) {
-    data = driver.rtde.next_data(driver.state);
+    data = driver.rtde.newest_data(driver.state);
     ASSERT_TRUE(data);
     ASSERT_TRUE(driver.send(0, 0, home));
   }
   ASSERT_TRUE(primary.said("rtde_control: ready"));
   // A speedL stream keeps it running for 0.5 s ...
   for (int i = 0; i < static_cast<int>(0.5 * hz); ++i) {
-    data = driver.rtde.next_data(driver.state);
+    data = driver.rtde.newest_data(driver.state);
     ASSERT_TRUE(data);
     ASSERT_EQ(data->values[4].as_uint32(), kRuntimePlaying) << "stopped while fed, cycle " << i;
     ASSERT_TRUE(driver.send(2, 1, {0.02, 0.0, 0.0, 0.0, 0.0, 0.0}));
@@ -641,7 +573,7 @@ TEST_P(DriverPrograms, UrRtdeStyleWatchdogStopsTheProgramWhenTheClientStopsWriti
   // 0.2 s of controller time (plus the loopback's slack), and the arm comes to rest.
   const double t_silent = data->values[0].as_double();
   do {
-    data = driver.rtde.next_data(driver.state);
+    data = driver.rtde.newest_data(driver.state);
     ASSERT_TRUE(data);
     ASSERT_LT(data->values[0].as_double() - t_silent, 2.0) << "the watchdog never stopped the program";
   } while (data->values[4].as_uint32() == kRuntimePlaying);
@@ -652,7 +584,7 @@ TEST_P(DriverPrograms, UrRtdeStyleWatchdogStopsTheProgramWhenTheClientStopsWriti
   EXPECT_TRUE(wait_until([&] { return primary.said("RTDE watchdog: input_int_register_0 not updated at 5 Hz"); }));
   bool at_rest = false;
   for (int i = 0; i < static_cast<int>(2 * hz) && !at_rest; ++i) {
-    data = driver.rtde.next_data(driver.state);
+    data = driver.rtde.newest_data(driver.state);
     ASSERT_TRUE(data);
     at_rest = max_difference(joints(*data, 2), {}) < 1e-4;
   }

@@ -3,6 +3,7 @@
 // by controller version, a program reading input registers in the cycle they arrive and writing
 // output registers that clients read back, and rtde_set_watchdog pausing or stopping a program.
 
+#include "rtde_test_client.hpp"
 #include "server_test_client.hpp"
 
 #include "urteleop/sim/server/rtde_server.hpp"
@@ -20,88 +21,9 @@ namespace {
 
 using testing::Connection;
 using testing::loopback_config;
+using testing::recipe_of;
+using testing::RtdeTestClient;
 using testing::wait_until;
-
-// ---- a minimal protocol-2 RTDE client over loopback --------------------------------------------
-
-class Rtde {
- public:
-  explicit Rtde(std::uint16_t port) : c_{port} {
-    std::array<std::uint8_t, 16> b{};
-    const auto n = ur::encode_request_protocol_version(2, b);
-    send(b, *n);
-    reply();
-  }
-
-  ur::RtdeSetupReply setup_outputs(std::string_view names, double hz = 500.0) {
-    std::array<std::uint8_t, 8192> b{};
-    const auto n = ur::encode_setup_outputs({hz, names}, 2, b);
-    send(b, *n);
-    return decode_setup(ur::RtdeMessageType::setup_outputs);
-  }
-  ur::RtdeSetupReply setup_inputs(std::string_view names) {
-    std::array<std::uint8_t, 8192> b{};
-    const auto n = ur::encode_setup_inputs(names, b);
-    send(b, *n);
-    return decode_setup(ur::RtdeMessageType::setup_inputs);
-  }
-  void start() {
-    std::array<std::uint8_t, 16> b{};
-    const auto n = ur::encode_empty_request(ur::RtdeMessageType::start, b);
-    send(b, *n);
-    reply();
-  }
-  void send_data(const ur::RtdeRecipe& recipe, const ur::RtdeDataPackage& values) {
-    std::array<std::uint8_t, 1024> b{};
-    const auto n = ur::encode_data_package(recipe, values, 2, b);
-    ASSERT_TRUE(n.ok());
-    send(b, *n);
-  }
-  /// The next data package, decoded by `recipe`.
-  std::optional<ur::RtdeDataPackage> next_data(const ur::RtdeRecipe& recipe) {
-    for (int i = 0; i < 100; ++i) {
-      auto p = c_.read_packet(2);
-      if (!p) return std::nullopt;
-      if ((*p)[2] != 'U') continue;
-      ur::RtdeDataPackage data{};
-      if (!ur::decode_data_package(*p, recipe, 2, data).ok()) return std::nullopt;
-      return data;
-    }
-    return std::nullopt;
-  }
-
- private:
-  template <std::size_t N>
-  void send(const std::array<std::uint8_t, N>& b, std::size_t n) {
-    c_.send(std::string_view{reinterpret_cast<const char*>(b.data()), n});
-  }
-  std::vector<std::uint8_t> reply() {
-    for (int i = 0; i < 10000; ++i) {
-      auto p = c_.read_packet(2);
-      if (!p) return {};
-      if ((*p)[2] != 'U' && (*p)[2] != 'M') return *p;
-    }
-    return {};
-  }
-  ur::RtdeSetupReply decode_setup(ur::RtdeMessageType type) {
-    last_ = reply();
-    const auto decoded = ur::decode_setup_reply(last_, type, 2);
-    EXPECT_TRUE(decoded.ok());
-    if (!decoded.ok()) return {};
-    types_ = std::string(decoded->types);
-    return {decoded->recipe_id, types_};
-  }
-
-  Connection c_;
-  std::vector<std::uint8_t> last_{};
-  std::string types_{};
-};
-
-ur::RtdeRecipe recipe_of(const ur::RtdeSetupReply& reply) {
-  auto recipe = ur::recipe_from_types(reply.recipe_id, reply.types);
-  EXPECT_TRUE(recipe.ok()) << reply.types;
-  return recipe.ok() ? *recipe : ur::RtdeRecipe{};
-}
 
 bool send_program(std::uint16_t primary_port, std::string_view program) {
   Connection primary{primary_port};
@@ -113,7 +35,7 @@ bool send_program(std::uint16_t primary_port, std::string_view program) {
 TEST(ServerRtdeRecipes, InputRecipesAreNumberedFromOneApartFromOutputRecipes) {
   SimServer server{loopback_config(ControllerSeries::e_series)};
   server.start();
-  Rtde client{server.port(ServerPort::rtde)};
+  RtdeTestClient client{server.port(ServerPort::rtde)};
   EXPECT_EQ(client.setup_outputs("timestamp,actual_q").recipe_id, 1);
   EXPECT_EQ(client.setup_outputs("robot_mode").recipe_id, 2);
   // ur_rtde sets up its output recipe first, then counts its input recipes from 1.
@@ -146,7 +68,7 @@ TEST(ServerRtdeOutputs, EveryNameOfTheClientLibraryDefaultRecipeIsFoundOnBothSer
     config.controller.tcp_offset = math::from_ur_pose({0.0, 0.0, 0.15, 0.0, 0.0, 0.0});
     SimServer server{config};
     server.start();
-    Rtde client{server.port(ServerPort::rtde)};
+    RtdeTestClient client{server.port(ServerPort::rtde)};
     const auto reply = client.setup_outputs(kClientLibraryDefaultRecipe, 125.0);
     EXPECT_NE(reply.recipe_id, 0) << reply.types;
     EXPECT_EQ(reply.types.find("NOT_FOUND"), std::string::npos) << reply.types;
@@ -266,7 +188,7 @@ TEST(ServerRtdeOutputs, UnavailableOutputsAreNotFoundAsOnTheRealVersion) {
 
   SimServer server{loopback_config(ControllerSeries::cb3)};
   server.start();
-  Rtde client{server.port(ServerPort::rtde)};
+  RtdeTestClient client{server.port(ServerPort::rtde)};
   const auto reply = client.setup_outputs("timestamp,ft_raw_wrench,target_base_wrench,output_int_register_5");
   EXPECT_EQ(reply.types, "DOUBLE,NOT_FOUND,NOT_FOUND,INT32");
   EXPECT_EQ(reply.recipe_id, 0);
@@ -404,7 +326,7 @@ TEST(SimControllerWatchdog, ProgramStopRemovesTheWatchdog) {
 TEST(ServerRtdeRegisters, AClientsInputsComeBackThroughAScriptAsOutputs) {
   SimServer server{loopback_config(ControllerSeries::e_series)};
   server.start();
-  Rtde client{server.port(ServerPort::rtde)};
+  RtdeTestClient client{server.port(ServerPort::rtde)};
   const ur::RtdeRecipe outputs = recipe_of(client.setup_outputs(
       "output_int_register_0,output_double_register_1,output_bit_register_64,output_bit_registers0_to_31"));
   const auto in = client.setup_inputs(
@@ -434,7 +356,7 @@ TEST(ServerRtdeRegisters, AClientsInputsComeBackThroughAScriptAsOutputs) {
 TEST(ServerRtdeRegisters, TheWatchdogStopsTheScriptWhenTheClientStopsSending) {
   SimServer server{loopback_config(ControllerSeries::e_series)};
   server.start();
-  auto client = std::make_unique<Rtde>(server.port(ServerPort::rtde));
+  auto client = std::make_unique<RtdeTestClient>(server.port(ServerPort::rtde));
   const ur::RtdeRecipe inputs = recipe_of(client->setup_inputs("input_int_register_0"));
   ur::RtdeDataPackage values{};
   values.recipe_id = inputs.id;

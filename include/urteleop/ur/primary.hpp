@@ -467,6 +467,36 @@ struct RobotStatePacket {
   friend bool operator==(const RobotStatePacket&, const RobotStatePacket&) = default;
 };
 
+/// Calls `f(subtype, name, optional)` for each modelled sub-package member of `s` (const or not),
+/// in member order: the one list of them the codec and `urteleop decode --json` walk. Names as
+/// docs/PROTOCOLS.md and the JSON give them.
+template <FieldsOf<RobotStatePacket> P, typename F>
+constexpr void visit_sub_packages(P& s, F&& f) {
+  f(RobotStateSubtype::robot_mode_data, "robot_mode_data", s.robot_mode_data);
+  f(RobotStateSubtype::joint_data, "joint_data", s.joint_data);
+  f(RobotStateSubtype::tool_data, "tool_data", s.tool_data);
+  f(RobotStateSubtype::cartesian_info, "cartesian_info", s.cartesian_info);
+  f(RobotStateSubtype::kinematics_info, "kinematics_info", s.kinematics_info);
+  f(RobotStateSubtype::configuration_data, "configuration_data", s.configuration_data);
+  f(RobotStateSubtype::masterboard_data, "masterboard_data", s.masterboard_data);
+  f(RobotStateSubtype::force_mode_data, "force_mode_data", s.force_mode_data);
+  f(RobotStateSubtype::additional_info, "additional_info", s.additional_info);
+  f(RobotStateSubtype::calibration_data, "calibration_data", s.calibration_data);
+  f(RobotStateSubtype::safety_data, "safety_data", s.safety_data);
+  f(RobotStateSubtype::tool_communication_info, "tool_communication_info", s.tool_communication_info);
+  f(RobotStateSubtype::tool_mode_info, "tool_mode_info", s.tool_mode_info);
+}
+
+/// visit_fields of any sub-package, with `version` for the layouts that depend on it.
+template <typename S, typename V>
+constexpr void visit_layout(S& s, PrimaryVersion version, V& v) {
+  if constexpr (requires { visit_fields(s, version, v); }) {
+    visit_fields(s, version, v);
+  } else {
+    visit_fields(s, v);
+  }
+}
+
 /// Header of any primary packet; checks that the length field equals packet.size().
 struct PrimaryHeader {
   std::uint32_t length{0};

@@ -1,5 +1,7 @@
 #include "urteleop/sim/server/dashboard_server.hpp"
 
+#include "sim/server/primary_commands.hpp"
+
 #include "urteleop/ur/dashboard.hpp"
 #include "urteleop/ur/realtime.hpp"
 
@@ -135,7 +137,7 @@ DashboardReply answer_pause(const DashboardRequestContext& c) {
 }
 
 DashboardReply answer_unlock_protective_stop(const DashboardRequestContext& c) {
-  if (c.view.safety_mode == SafetyMode::protective_stop && c.view.protective_stop_age_s < c.view.unlock_delay_s) {
+  if (!detail::unlock_allowed(c.view.safety_mode, c.view.protective_stop_age_s, c.view.unlock_delay_s)) {
     return reply(
         "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of "
         "protective stop before unlocking");
