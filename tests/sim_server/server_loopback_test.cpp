@@ -202,6 +202,13 @@ TEST(ServerLoopback, DashboardAnswersEveryCommand) {
   EXPECT_EQ(ask("brake release"), "Brake releasing");
   EXPECT_TRUE(wait_until([&] { return ask("robotmode") == "Robotmode: RUNNING"; }));
 
+  // A secondary program leaves nothing for play to start.
+  Connection secondary{server.port(ServerPort::secondary)};
+  ASSERT_TRUE(secondary.send("sec note():\n  textmsg(\"from sec\")\nend\n"));
+  ASSERT_TRUE(wait_until([&] { return !server.received_scripts().empty() && server.received_scripts()[0].handled; }));
+  EXPECT_TRUE(server.received_scripts()[0].accepted);
+  EXPECT_EQ(ask("play"), "Failed to execute: play");
+
   // A program that runs for a while: play/pause/stop act on it.
   Connection primary{server.port(ServerPort::primary)};
   primary.send("def waiting():\n  sleep(30)\nend\n");

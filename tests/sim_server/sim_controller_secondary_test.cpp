@@ -84,6 +84,21 @@ TEST(SimControllerSecondary, AcceptedWhileTheArmIsPoweredOff) {
   EXPECT_EQ(controller.secondary_programs_running(), 0U);
 }
 
+TEST(SimControllerSecondary, LeavesNothingForPlayToStart) {
+  SimController controller;
+  EXPECT_FALSE(controller.has_playable_program());
+  ASSERT_TRUE(controller.submit_script("sec note():\n  textmsg(\"from sec\")\nend\n"));
+  controller.step();
+  EXPECT_FALSE(controller.has_playable_program());
+  EXPECT_FALSE(controller.play());
+  // A main program that ended is kept for play().
+  ASSERT_TRUE(controller.submit_script("textmsg(\"main\")\n"));
+  for (int i = 0; i < 5 && controller.program_loaded(); ++i) controller.step();
+  ASSERT_FALSE(controller.program_loaded());
+  EXPECT_TRUE(controller.has_playable_program());
+  EXPECT_TRUE(controller.play());
+}
+
 TEST(SimControllerSecondary, AtMostFourAtOnceAndAnErrorEndsOnlyItsOwn) {
   SimController controller;
   ASSERT_TRUE(controller.submit_script(kMain));

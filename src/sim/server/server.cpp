@@ -519,7 +519,7 @@ struct SimServer::Impl final : detail::ServerCore {
     s.state = controller_.state();
     s.registers = controller_.model().rtde_registers();
     s.faults = faults;
-    s.has_program = has_program_;
+    s.has_program = controller_.has_playable_program();
     if (s.state.safety_mode == SafetyMode::protective_stop && !in_protective_stop_) {
       protective_stop_since_s_ = s.state.time_s;
     }
@@ -557,7 +557,6 @@ struct SimServer::Impl final : detail::ServerCore {
   // Compiled on a compiler thread: the cycle only starts it (or refuses it).
   void start_script(std::uint64_t sequence, CompileResult&& compiled) {
     const bool accepted = controller_.submit_compiled(std::move(compiled));
-    has_program_ = has_program_ || accepted;
     (void)outcomes_.try_push({sequence, accepted});
     hand_back_retired();
   }
@@ -649,7 +648,6 @@ struct SimServer::Impl final : detail::ServerCore {
   RtdeInputs cycle_rtde_inputs_{};
   std::uint64_t rtde_inputs_taken_{0};
   std::uint64_t cycle_count_{0};
-  bool has_program_{false};
   bool in_protective_stop_{false};
   double protective_stop_since_s_{0.0};
   Snapshot next_snapshot_{};

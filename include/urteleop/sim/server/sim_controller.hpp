@@ -104,6 +104,9 @@ class SimController {
   bool program_loaded() const { return program_.has_value(); }
   bool program_running() const { return program_.has_value() && !paused_; }
   bool program_paused() const { return program_.has_value() && paused_; }
+  /// A main program play() can act on: loaded, or ended and kept to run again. A `sec` program
+  /// is never one.
+  bool has_playable_program() const { return program_.has_value() || replay_.has_value(); }
   std::string_view program_name() const;
   /// Aborts the running program; the arm decelerates to rest. False when none runs.
   bool stop_program();
