@@ -34,13 +34,13 @@ CLI::Validator number_check(const char* description, const char* requirement, bo
 }  // namespace
 
 const CLI::Validator& non_negative_number() {
-  static const CLI::Validator check = number_check("NUMBER >= 0", "0 or more", [](double v) { return v >= 0.0; });
-  return check;
+  static const CLI::Validator kCheck = number_check("NUMBER >= 0", "0 or more", [](double v) { return v >= 0.0; });
+  return kCheck;
 }
 
 const CLI::Validator& positive_number() {
-  static const CLI::Validator check = number_check("NUMBER > 0", "more than 0", [](double v) { return v > 0.0; });
-  return check;
+  static const CLI::Validator kCheck = number_check("NUMBER > 0", "more than 0", [](double v) { return v > 0.0; });
+  return kCheck;
 }
 
 CLI::Validator number_in(const config::NumberRange& range) {

@@ -37,9 +37,9 @@ struct Workload {
 };
 
 const Kinematics& ur10() {
-  static const Kinematics kin(kinematics::model(kinematics::ModelId::ur10),
-                              math::from_ur_pose({0.0, 0.0, 0.1, 0.0, 0.0, 0.0}));
-  return kin;
+  static const Kinematics kUr10(kinematics::model(kinematics::ModelId::ur10),
+                                math::from_ur_pose({0.0, 0.0, 0.1, 0.0, 0.0, 0.0}));
+  return kUr10;
 }
 
 void BM_ForwardKinematics(benchmark::State& state) {

@@ -152,30 +152,30 @@ JointStreamRun run_joint_stream(std::string_view command, const JointSineSpec& s
 // ---- Teleoperation runs ------------------------------------------------------------------------
 
 const std::vector<MotionSpec>& paper_motions() {
-  static const std::vector<MotionSpec> motions{{"smooth", "line"},
-                                               {"curve (slow)", "curve,speed=slow"},
-                                               {"curve (fast)", "curve,speed=fast"},
-                                               {"polyline (slow)", "polyline,speed=slow"},
-                                               {"polyline (fast)", "polyline,speed=fast"}};
-  return motions;
+  static const std::vector<MotionSpec> kMotions{{"smooth", "line"},
+                                                {"curve (slow)", "curve,speed=slow"},
+                                                {"curve (fast)", "curve,speed=fast"},
+                                                {"polyline (slow)", "polyline,speed=slow"},
+                                                {"polyline (fast)", "polyline,speed=fast"}};
+  return kMotions;
 }
 
 const std::vector<MotionSpec>& compared_motions() {
-  static const std::vector<MotionSpec> motions = [] {
+  static const std::vector<MotionSpec> kMotions = [] {
     std::vector<MotionSpec> m = paper_motions();
     m.push_back({"random", "random"});
     return m;
   }();
-  return motions;
+  return kMotions;
 }
 
 const std::array<PaperTable2Row, 5>& paper_table2() {
-  static const std::array<PaperTable2Row, 5> rows{{{0.27032, 0.26921, 0.00111},
-                                                   {0.28743, 0.28331, 0.00412},
-                                                   {0.30497, 0.29672, 0.00825},
-                                                   {0.25651, 0.24995, 0.00656},
-                                                   {0.15765, 0.14832, 0.00933}}};
-  return rows;
+  static const std::array<PaperTable2Row, 5> kRows{{{0.27032, 0.26921, 0.00111},
+                                                    {0.28743, 0.28331, 0.00412},
+                                                    {0.30497, 0.29672, 0.00825},
+                                                    {0.25651, 0.24995, 0.00656},
+                                                    {0.15765, 0.14832, 0.00933}}};
+  return kRows;
 }
 
 TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller, double rate_hz,

@@ -209,7 +209,7 @@ struct Column {
 };
 
 const std::vector<Column>& comparison_columns() {
-  static const std::vector<Column> columns{
+  static const std::vector<Column> kColumns{
       {"final (mm)", 3, [](const TrackingMetrics& m) { return m.final_error_mm; }},
       {"final (mrad)", 2, [](const TrackingMetrics& m) { return m.final_error_mrad; }},
       {"RMS (mm)", 3, [](const TrackingMetrics& m) { return m.rms_error_mm; }},
@@ -221,7 +221,7 @@ const std::vector<Column>& comparison_columns() {
       {"stops", 0, [](const TrackingMetrics& m) { return static_cast<double>(m.stops); }},
       {"prot. stops", 0, [](const TrackingMetrics& m) { return static_cast<double>(m.protective_stops); }},
   };
-  return columns;
+  return kColumns;
 }
 
 std::string comparison_table(const PaperResults& r) {

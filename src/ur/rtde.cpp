@@ -464,8 +464,8 @@ template <typename RunAt>
   }
   // The size matched, so every run's bytes are there: no check per value.
   const std::uint8_t* payload = packet.data() + start;
-  constexpr auto real = &RtdeValue::real;
-  constexpr auto integer = &RtdeValue::integer;
+  constexpr auto kReal = &RtdeValue::real;
+  constexpr auto kInteger = &RtdeValue::integer;
   for (std::size_t j = 0; j < run_count; ++j) {
     const RtdeDecodePlan::Run run = run_at(j);
     const std::uint8_t* p = payload + run.offset;
@@ -473,13 +473,13 @@ template <typename RunAt>
     const std::size_t n = run.count;
     switch (run.type) {
       case RtdeType::double_:
-        load_run<double, 1, real>(p, v, n);
+        load_run<double, 1, kReal>(p, v, n);
         break;
       case RtdeType::vector3d:
-        load_run<double, 3, real>(p, v, n);
+        load_run<double, 3, kReal>(p, v, n);
         break;
       case RtdeType::vector6d:
-        load_run<double, 6, real>(p, v, n);
+        load_run<double, 6, kReal>(p, v, n);
         break;
       case RtdeType::boolean:
         for (std::size_t k = 0; k < n; ++k) {
@@ -488,23 +488,23 @@ template <typename RunAt>
         }
         break;
       case RtdeType::uint8:
-        load_run<std::uint8_t, 1, integer>(p, v, n);
+        load_run<std::uint8_t, 1, kInteger>(p, v, n);
         break;
       case RtdeType::uint32:
-        load_run<std::uint32_t, 1, integer>(p, v, n);
+        load_run<std::uint32_t, 1, kInteger>(p, v, n);
         break;
       case RtdeType::vector6uint32:
-        load_run<std::uint32_t, 6, integer>(p, v, n);
+        load_run<std::uint32_t, 6, kInteger>(p, v, n);
         break;
       case RtdeType::uint64:
-        load_run<std::uint64_t, 1, integer>(p, v, n);
+        load_run<std::uint64_t, 1, kInteger>(p, v, n);
         break;
       // Converting int32 to uint64 sign-extends (INT32 values are kept sign-extended).
       case RtdeType::int32:
-        load_run<std::int32_t, 1, integer>(p, v, n);
+        load_run<std::int32_t, 1, kInteger>(p, v, n);
         break;
       case RtdeType::vector6int32:
-        load_run<std::int32_t, 6, integer>(p, v, n);
+        load_run<std::int32_t, 6, kInteger>(p, v, n);
         break;
       default:
         __builtin_unreachable();  // plans and recipes hold only RtdeType values

@@ -20,8 +20,8 @@ namespace fs = std::filesystem;
 
 // One full run shared by the tests (deterministic, about a second and a half).
 const PaperResults& results() {
-  static const PaperResults r = run_paper_experiments(PaperOptions{});
-  return r;
+  static const PaperResults kResults = run_paper_experiments(PaperOptions{});
+  return kResults;
 }
 
 std::string read_text(const fs::path& path) {

@@ -197,24 +197,24 @@ TEST(UrscriptParser, SyntaxErrorsHaveLineColumnAndMessage) {
 }
 
 TEST(UrscriptParser, DeepNestingIsAnErrorNotAStackOverflow) {
-  const std::string kTooDeep =
+  const std::string too_deep =
       "script nested too deeply: more than 100 levels of brackets, blocks or chained operators";
   const auto parens = [](int n) { return "x = " + std::string(n, '(') + "1" + std::string(n, ')') + "\n"; };
   const ScriptError e = compile_error(parens(1000));
-  EXPECT_EQ(e.message(), kTooDeep);
+  EXPECT_EQ(e.message(), too_deep);
   EXPECT_EQ(e.line, 1);
   EXPECT_GT(e.column, 1);
   // Far past the limit (a hostile script) the answer is the same error, not a crash.
-  EXPECT_EQ(compile_error(parens(200000)).message(), kTooDeep);
+  EXPECT_EQ(compile_error(parens(200000)).message(), too_deep);
   std::string deep_ifs;
   for (int i = 0; i < 600; ++i) deep_ifs += "if True:\n";
   const ScriptError e2 = compile_error(deep_ifs);
-  EXPECT_EQ(e2.message(), kTooDeep);
+  EXPECT_EQ(e2.message(), too_deep);
   EXPECT_EQ(e2.line, 100);  // the 100th if: one level below the script's own
   // A long operator chain is a deep tree too.
   std::string chain = "x = 1";
   for (int i = 0; i < 1000; ++i) chain += "+1";
-  EXPECT_EQ(compile_error(chain + "\n").message(), kTooDeep);
+  EXPECT_EQ(compile_error(chain + "\n").message(), too_deep);
   // Up to the limit every kind compiles: brackets, blocks and chains 90 deep.
   std::string fine = "x = 1";
   for (int i = 0; i < 90; ++i) fine += " + 1";

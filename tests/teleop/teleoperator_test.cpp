@@ -65,6 +65,8 @@ TEST_F(TeleoperatorFixture, AnInjectedControllerIsTheOneThatSteps) {
       out.command = ur::Command::speedj({0.01, 0, 0, 0, 0, 0}, 1.0, 2 * in.period_s);
       return out;
     }
+
+   private:
     int* steps_;
   };
   int steps = 0;

@@ -98,7 +98,7 @@ TEST(RobotStateLaterSubPackages, AMasterboardWithEuromapCarriesItsBlock) {
   MasterboardData& m = s.masterboard_data.emplace();
   m.euromap67_installed = 1;
   m.euromap67_input_bits = 0xA5;
-  m.euromap67_24V_voltage = 24.0F;
+  m.euromap67_voltage_24V = 24.0F;
   std::vector<std::uint8_t> bytes(512);
   const auto n = encode_robot_state(s, PrimaryVersion::v3_5_plus, bytes);
   ASSERT_TRUE(n.ok());

@@ -33,7 +33,7 @@ double rounded(double x, int decimals) {
 }
 
 class FirstRobotState : public ::testing::Test {
- protected:
+ public:
   void SetUp() override {
     bytes = read_fixture("ur5e-ursim-5.8-first-robot-state.bin");
     ASSERT_EQ(bytes.size(), 1386U);

@@ -168,8 +168,8 @@ struct MasterboardData {
   std::uint8_t euromap67_installed{0};
   std::uint32_t euromap67_input_bits{0};  // only with euromap67_installed
   std::uint32_t euromap67_output_bits{0};
-  float euromap67_24V_voltage{0};
-  float euromap67_24V_current{0};
+  float euromap67_voltage_24V{0};  // RTDE: euromap67_24V_voltage
+  float euromap67_current_24V{0};
 
   friend bool operator==(const MasterboardData&, const MasterboardData&) = default;
 };
@@ -363,8 +363,8 @@ constexpr void visit_fields(S& s, V& v) {
   if (s.euromap67_installed == 0) return;
   v("euromap67_input_bits", s.euromap67_input_bits);
   v("euromap67_output_bits", s.euromap67_output_bits);
-  v("euromap67_24V_voltage", s.euromap67_24V_voltage);
-  v("euromap67_24V_current", s.euromap67_24V_current);
+  v("euromap67_24V_voltage", s.euromap67_voltage_24V);
+  v("euromap67_24V_current", s.euromap67_current_24V);
 }
 
 template <FieldsOf<ForceModeData> S, typename V>

@@ -37,7 +37,7 @@ enum class RtdeType : std::uint8_t {
   uint32,
   uint64,
   int32,
-  double_,
+  double_,  // NOLINT(readability-identifier-naming): `double` is a keyword
   vector3d,
   vector6d,
   vector6int32,

@@ -33,7 +33,8 @@ constexpr double kMillimetre = 1e-3;
 }  // namespace
 
 struct TouchDevice::Impl {
-  explicit Impl(TouchDevice& owner_, TouchOptions options_) : owner(owner_), options(std::move(options_)) {}
+  explicit Impl(TouchDevice& owning_device, TouchOptions touch_options)
+      : owner(owning_device), options(std::move(touch_options)) {}
 
   TouchDevice& owner;
   TouchOptions options;

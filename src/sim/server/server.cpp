@@ -638,7 +638,10 @@ struct SimServer::Impl final : detail::ServerCore {
     }
   }
 
-  // ---- Members --------------------------------------------------------------------------------
+  // ---- Members: SimServer reads some of them directly (a pimpl of its own) ------------------
+ private:
+  friend class SimServer;
+
   ServerConfig config_;
   SeriesTiming timing_;
 

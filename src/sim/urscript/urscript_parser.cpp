@@ -65,13 +65,13 @@ class Parser {
   }
 
   struct DepthGuard {
-    explicit DepthGuard(Parser& parser, SourcePos pos) : parser_(parser) {
-      if (++parser_.depth_ > kMaxNesting) throw CompileError(pos, too_deep());
+    explicit DepthGuard(Parser& guarded, SourcePos pos) : parser(guarded) {
+      if (++parser.depth_ > kMaxNesting) throw CompileError(pos, too_deep());
     }
-    ~DepthGuard() { --parser_.depth_; }
+    ~DepthGuard() { --parser.depth_; }
     DepthGuard(const DepthGuard&) = delete;
     DepthGuard& operator=(const DepthGuard&) = delete;
-    Parser& parser_;
+    Parser& parser;
   };
 
   /// Tokens that begin a statement which may share a line with the one before (the drivers'
