@@ -62,12 +62,21 @@ add_library(urteleop::sim ALIAS urteleop_sim)
 install(TARGETS urteleop_sim EXPORT urteleopTargets)
 urteleop_layer(teleop     DEPS urteleop::ur urteleop::device urteleop::kinematics urteleop::telemetry urteleop::config)
 urteleop_layer(experiments DEPS urteleop::teleop urteleop::sim)
+# The live view (docs/VIEW.md): Boost.Beast, header-only, private to src/view/server.cpp; the
+# page in src/view/web/ is installed to share/urteleop/view and found in the source tree too.
+find_path(BOOST_BEAST_INCLUDE_DIR boost/beast/websocket.hpp REQUIRED)
+urteleop_layer(view DEPS urteleop::teleop urteleop::kinematics urteleop::telemetry urteleop::ur)
+target_include_directories(urteleop_view SYSTEM PRIVATE ${BOOST_BEAST_INCLUDE_DIR})
+target_compile_definitions(urteleop_view PRIVATE
+  URTELEOP_VIEW_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/urteleop/view"
+  URTELEOP_VIEW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/view/web")
+install(DIRECTORY view/web/ DESTINATION ${CMAKE_INSTALL_DATADIR}/urteleop/view)
 
 # Everything at once, for consumers that do not care about layers.
 add_library(urteleop_core INTERFACE)
 set_target_properties(urteleop_core PROPERTIES EXPORT_NAME core)
 target_link_libraries(urteleop_core INTERFACE
-  urteleop::experiments urteleop::teleop urteleop::sim urteleop::sim_server urteleop::sim_model
+  urteleop::view urteleop::experiments urteleop::teleop urteleop::sim urteleop::sim_server urteleop::sim_model
   urteleop::sim_urscript urteleop::device urteleop::ur
   urteleop::telemetry urteleop::config urteleop::kinematics urteleop::runtime urteleop::math)
 add_library(urteleop::core ALIAS urteleop_core)

@@ -19,6 +19,21 @@ urteleop_test_suite(sim_model   DEPS urteleop::sim_model)
 urteleop_test_suite(sim_server  DEPS urteleop::sim_server)
 urteleop_test_suite(teleop      DEPS urteleop::teleop urteleop::sim)
 urteleop_test_suite(experiments DEPS urteleop::experiments)
+urteleop_test_suite(view        DEPS urteleop::view)
+if(TARGET test_view)
+  target_include_directories(test_view SYSTEM PRIVATE ${BOOST_BEAST_INCLUDE_DIR})
+endif()
+# The live view in Debian's headless chromium (tests/view/browser_check.py; skipped, exit 77,
+# when chromium is absent). Screenshots go to the build tree's view-screenshots/.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  foreach(scenario demo replay)
+    add_test(NAME view.browser_${scenario}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/view/browser_check.py ${scenario}
+                     $<TARGET_FILE:urteleop> ${CMAKE_BINARY_DIR}/view-screenshots)
+    set_tests_properties(view.browser_${scenario} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+  endforeach()
+endif()
 # Command-line tests run the real binary.
 urteleop_test_suite(cli         DEPS urteleop::math urteleop::ur)
 if(TARGET test_cli)

@@ -37,7 +37,7 @@ Runner setup_demo(CLI::App& top) {
     SessionSetup setup = resolve_session(*options, demo_defaults());
     setup.sim.use_sim = true;  // whatever the file says: the demo drives the simulator
     const teleop::SessionConfig& config = setup.session;
-    const SessionOutput output{!options->json, options->json, "demo"};
+    const SessionOutput output{!options->json, options->json, "demo", resolve_view(options->view)};
     const std::atomic<bool>& stop = install_stop_signals();
     if (!*compare) {
       const SessionReport report = run_session(setup, output, stop);

@@ -18,7 +18,7 @@ Runner setup_run(CLI::App& top) {
     if (!setup.sim.use_sim && !options->robot && options->config_file.empty()) {
       throw UsageError("say which robot: --robot HOST, --sim, or --config FILE");
     }
-    const SessionOutput output{!options->json, options->json, "run"};
+    const SessionOutput output{!options->json, options->json, "run", resolve_view(options->view)};
     const SessionReport report = run_session(setup, output, install_stop_signals());
     if (options->json) {
       std::printf("%s\n", summary_json(report).dump(2).c_str());

@@ -141,6 +141,16 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   rc.fifo_priority = config.fifo_priority;
   rc.robot_timeout_s = config.robot.state_timeout_s;
 
+  // The live view reads the control thread's snapshots on its own thread (it never waits on it).
+  runtime::LatestBox<teleop::StatusSnapshot> view_box;
+  std::unique_ptr<view::ViewServer> view_server;
+  if (output.view) {
+    rc.status_out = &view_box;
+    view_server =
+        start_snapshot_view(*output.view, live_hello(config, kin, output.command + ", " + report.robot), view_box);
+    announce_view(output.command.c_str(), *view_server);
+  }
+
   const bool live = output.live_status && !output.quiet && ::isatty(STDERR_FILENO) != 0;
   if (!output.quiet) {
     std::fprintf(stderr, "teleoperating: %s controller at %.0f Hz, device %s%s\n", report.controller.c_str(),
@@ -161,6 +171,7 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
     std::fflush(stderr);
   };
   report.result = teleop::run_realtime(*device, client, kin, rc, stop_requested, on_status);
+  view_server.reset();
   if (live) std::fprintf(stderr, "\n");
   if (report.result.robot_lost) {
     // Said at once, before anything is shut down: the one line an operator must not miss.

@@ -3,6 +3,7 @@
 // the robot client, the device, the real-time loop, the live status line and the summary.
 
 #include "sim_wiring.hpp"
+#include "view_wiring.hpp"
 
 #include "urteleop/teleop/realtime_session.hpp"
 #include "urteleop/teleop/session_config.hpp"
@@ -10,14 +11,16 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <optional>
 #include <string>
 
 namespace urteleop::app {
 
 struct SessionOutput {
-  bool live_status{true};      // a one-line status, redrawn, when stderr is a terminal
-  bool quiet{false};           // no progress lines at all (JSON mode)
-  std::string command{"run"};  // prefixes the lost-robot line
+  bool live_status{true};                    // a one-line status, redrawn, when stderr is a terminal
+  bool quiet{false};                         // no progress lines at all (JSON mode)
+  std::string command{"run"};                // prefixes the lost-robot line
+  std::optional<view::ServerConfig> view{};  // also serve the live view (docs/VIEW.md)
 };
 
 struct SessionReport {

@@ -34,6 +34,7 @@ void add_session_options(CLI::App& app, SessionOptions& o, bool robot_options) {
       ->check(number_in(teleop::kDurationRange));
   app.add_option("--log", o.log, "write per-cycle telemetry to this CSV file (columns: docs/TELEMETRY.md)");
   app.add_flag("--json", o.json, "print the summary as JSON on stdout");
+  add_view_options(app, o.view, false);
 }
 
 SessionSetup resolve_session(const SessionOptions& o, SessionSetup base) {

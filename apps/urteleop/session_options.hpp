@@ -20,10 +20,11 @@ struct SessionOptions {
   std::optional<double> duration_s;
   std::string log;
   bool json{false};
+  ViewCliOptions view{};
 };
 
-/// Adds --config, --device, --controller, --rate, --duration, --log, --json (and, for `run`,
-/// --robot and --sim).
+/// Adds --config, --device, --controller, --rate, --duration, --log, --json, --view, --view-host
+/// (and, for `run`, --robot and --sim).
 void add_session_options(CLI::App& app, SessionOptions& options, bool robot_options);
 
 /// `base` with the config file (if any: teleop's keys and the simulator wiring) and then the

@@ -3,6 +3,7 @@
 #include "urteleop/runtime/clock.hpp"
 #include "urteleop/runtime/cyclic_thread.hpp"
 #include "urteleop/telemetry/csv_log.hpp"
+#include "urteleop/telemetry/tcp_derivatives.hpp"
 
 #include <chrono>
 #include <memory>
@@ -67,6 +68,7 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
   std::int64_t window_start_ns = start_ns;
   std::uint64_t window_cycles = 0;
   double window_rate = 0.0;
+  telemetry::TcpDerivatives derivatives;
 
   thread.start([&](const runtime::CycleInfo& info) noexcept -> runtime::CycleControl {
     if (stop_requested.load(std::memory_order_relaxed) || info.now_ns >= end_ns) {
@@ -114,7 +116,20 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     s.robot_mode = result.robot_mode;
     s.safety_mode = result.safety_mode;
     s.missed_deadlines = info.missed_before;
+    const ur::RobotState& robot = teleop.robot_state();
+    derivatives.update(robot.sequence, robot.controller_time_s, robot.tcp_twist);
+    s.robot_sequence = robot.sequence;
+    s.q_rad = robot.q;
+    s.tcp_pose = robot.tcp_pose;
+    s.tcp_twist = robot.tcp_twist;
+    s.target_pose = result.record.target_pose;
+    s.filtered_target_pose = result.record.target_pose;
+    s.tcp_speed_mps = derivatives.speed_mps;
+    s.tcp_acceleration_mps2 = derivatives.acceleration_mps2;
+    s.tcp_jerk_mps3 = derivatives.jerk_mps3;
+    s.implausible_reason = teleop.last_implausible_reason();
     status.publish(s);
+    if (config.status_out != nullptr) config.status_out->publish(s);
     return runtime::CycleControl::keep_running;
   });
 

@@ -9,6 +9,7 @@
 #include "urteleop/telemetry/run_statistics.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -30,6 +31,18 @@ struct StatusSnapshot {
   ur::RobotMode robot_mode{ur::RobotMode::disconnected};
   ur::SafetyMode safety_mode{ur::SafetyMode::normal};
   std::uint64_t missed_deadlines{0};
+  // What the live view draws (docs/VIEW.md); fixed arrays, so that publishing allocates nothing.
+  std::uint64_t robot_sequence{0};      // the robot state's sequence (0: none yet)
+  std::array<double, 6> q_rad{};        // joint angles from the robot state
+  std::array<double, 6> tcp_pose{};     // the robot's TCP pose (UR pose vector)
+  std::array<double, 6> tcp_twist{};    // its reported TCP speed
+  std::array<double, 6> target_pose{};  // the mapping's target (after the limits)
+  std::array<double, 6>
+      filtered_target_pose{};               // the target the controller tracks (= target_pose until a filter exists)
+  double tcp_speed_mps{0.0};                // |linear TCP speed|
+  double tcp_acceleration_mps2{0.0};        // from successive fresh robot states
+  double tcp_jerk_mps3{0.0};                // from successive accelerations
+  const char* implausible_reason{nullptr};  // static text; nullptr: none
 };
 
 struct RealtimeSessionConfig {
@@ -38,6 +51,8 @@ struct RealtimeSessionConfig {
   std::string log_path{};  // CSV telemetry; empty: none
   int fifo_priority{0};
   double robot_timeout_s{0.0};  // no fresh robot state for this long ends the run (robot lost); 0: never
+  /// Also publish every cycle's snapshot here (the live view reads it on its own thread); null: none.
+  runtime::LatestBox<StatusSnapshot>* status_out{nullptr};
 };
 
 struct RealtimeSessionResult {

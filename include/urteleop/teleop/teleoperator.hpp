@@ -76,6 +76,9 @@ class Teleoperator {
   /// fault. With a clutch, releasing and pressing it again does the same.
   void rearm() noexcept { supervisor_.rearm(); }
 
+  /// The robot state of the last cycle (for status displays).
+  const ur::RobotState& robot_state() const noexcept { return robot_; }
+
   /// Why the last implausible robot state was refused (nullptr: none so far).
   const char* last_implausible_reason() const noexcept { return last_implausible_; }
 
