@@ -340,7 +340,10 @@ class ViewServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSe
     }
     std::ostringstream content;
     content << in.rdbuf();
-    reply(http::status::ok, content.str(), content_type(file), req.version(), keep, req.method() == http::verb::head);
+    // three.js is a package's fixed file: a browser may keep it (and its compiled code) for an
+    // hour. The page's own files are never cached, so a rebuilt page is always the one served.
+    reply(http::status::ok, content.str(), content_type(file), req.version(), keep, req.method() == http::verb::head,
+          path.rfind("/three/", 0) == 0 ? "max-age=3600" : "no-store");
   }
 
   void reply_error(http::status status, const std::string& text, unsigned version, bool keep) {
@@ -349,11 +352,11 @@ class ViewServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSe
   }
 
   void reply(http::status status, std::string body, std::string_view type, unsigned version, bool keep,
-             bool head = false) {
+             bool head = false, const char* cache = "no-store") {
     auto res = std::make_shared<http::response<http::string_body>>(status, version);
     res->set(http::field::server, "urteleop-view");
     res->set(http::field::content_type, beast::string_view(type.data(), type.size()));
-    res->set(http::field::cache_control, "no-store");
+    res->set(http::field::cache_control, cache);
     res->keep_alive(keep);
     const std::size_t length = body.size();
     if (!head) res->body() = std::move(body);

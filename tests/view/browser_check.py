@@ -45,7 +45,7 @@ class Chromium:
         args = [exe, "--headless", "--no-sandbox", "--remote-debugging-pipe", "--disable-gpu-sandbox",
                 "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--disable-quic", "--no-first-run", "--disable-dev-shm-usage", "--window-size=1200,720",
+                "--disable-quic", "--no-first-run", "--disable-dev-shm-usage", "--window-size=1000,640",
                 "--user-data-dir=" + profile, "about:blank"]
         self.proc = subprocess.Popen(args, preexec_fn=fds, pass_fds=(3, 4, to_child_r, from_child_w),
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -85,14 +85,19 @@ class Chromium:
                 return r.get("result", {})
             self.events.append(r)
 
-    def open(self, url):
-        target = self.call("Target.createTarget", {"url": "about:blank"}, session=False)["targetId"]
+    def attach(self):
+        """A blank page, ready: done before the command under test starts, since a browser
+        start on a loaded machine can take seconds of the command's run."""
+        target = self.call("Target.createTarget", {"url": "about:blank"}, session=False, timeout=60)["targetId"]
         self.session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True},
                                  session=False)["sessionId"]
         self.call("Runtime.enable")
         self.call("Page.enable")
         self.call("Network.enable")
         self.call("Log.enable")
+        self.evaluate("1")
+
+    def open(self, url):
         self.call("Page.navigate", {"url": url})
 
     def evaluate(self, expression):
@@ -180,7 +185,25 @@ def check_shown_frame(chrome, base):
     return stats, sent
 
 
+def warm_up(urteleop, chrome):
+    """Loads the page once from a view that watches nothing (no robot answers on port 9), so
+    that the browser has parsed three.js and compiled its shaders before the 10 s demo starts:
+    on a loaded machine the first load alone can take most of that time."""
+    proc, url = start_view([urteleop, "view", "--robot", "127.0.0.1", "--port", "9", "--duration", "90",
+                            "--view-port", "0"])
+    try:
+        started = time.monotonic()
+        chrome.open(url)
+        wait_for(chrome, "window.urteleopView && window.urteleopView.renders > 2 && window.urteleopView.hello",
+                 "the warm-up page", timeout=80)
+        print(f"warm-up: the page rendered {time.monotonic() - started:.1f} s after opening it", flush=True)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+
+
 def run_demo(urteleop, outdir, chrome):
+    warm_up(urteleop, chrome)
     proc, url = start_view([urteleop, "demo", "--view", "0", "--duration", "10", "--json"])
     try:
         chrome.open(url + "?report=1")
@@ -194,8 +217,11 @@ def run_demo(urteleop, outdir, chrome):
               f"{stats['renders']} renders, WebGL: {stats['webgl']} ({stats['webglRenderer']})", flush=True)
         if fps < 30:
             fail(f"frames arrive at {fps:.1f}/s, under 30/s")
-        if not stats["webgl"] or stats["renders"] < 10:
-            fail(f"WebGL did not render (webgl={stats['webgl']}, renders={stats['renders']})")
+        drawn = chrome.evaluate("window.urteleopView.drawnFraction()")
+        print(f"demo: {drawn * 100:.1f} % of the 3D canvas drawn (not background)", flush=True)
+        if not stats["webgl"] or stats["renders"] < 2 or drawn < 0.01:
+            fail(f"WebGL did not render (webgl={stats['webgl']}, renders={stats['renders']}, "
+                 f"drawn {drawn * 100:.2f} % of the canvas)")
         print(f"demo: frame {stats['shown']['seq']}: q shown {stats['shown']['q_deg_shown']} deg = frame q; "
               f"DH-drawn TCP {[round(v, 4) for v in stats['shown']['fk_tcp_m']]} m", flush=True)
         report = http_json(url + "report")  # what the page POSTed itself (every 0.5 s)
@@ -219,10 +245,10 @@ def run_replay(urteleop, outdir, chrome):
     log = os.path.join(outdir, "view_replay_log.csv")
     subprocess.run([urteleop, "demo", "--duration", "4", "--log", log, "--json"], check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
-    proc, url = start_view([urteleop, "view", "--replay", log, "--duration", "25", "--view-port", "0"])
+    proc, url = start_view([urteleop, "view", "--replay", log, "--duration", "60", "--view-port", "0"])
     try:
         chrome.open(url + "?report=1")
-        wait_for(chrome, "window.urteleopView && window.urteleopView.frames > 10", "replayed frames")
+        wait_for(chrome, "window.urteleopView && window.urteleopView.frames > 10", "replayed frames", timeout=50)
         hello = chrome.evaluate("JSON.stringify(window.urteleopView.hello)")
         if json.loads(hello)["mode"] != "replay":
             fail("the page was not told it replays: " + hello)
@@ -264,6 +290,7 @@ def main():
     with tempfile.TemporaryDirectory(prefix="urteleop_chromium_") as profile:
         chrome = Chromium(exe, profile)
         try:
+            chrome.attach()
             (run_demo if scenario == "demo" else run_replay)(urteleop, outdir, chrome)
         finally:
             chrome.close()

@@ -18,8 +18,23 @@ const stats = {
   errors: [],
   hello: null,
   shown: null,        // the last frame drawn: its number, the joint angles as shown
+  disconnects: 0,
+  socketLog: [],      // when the WebSocket opened and closed (and its close code)
 };
 window.urteleopView = stats;
+// The share of the 3D canvas that is not background: proof that WebGL drew the scene.
+stats.drawnFraction = () => {
+  const probe = document.createElement('canvas');
+  probe.width = 160; probe.height = 100;
+  const g = probe.getContext('2d');
+  g.drawImage(canvas, 0, 0, probe.width, probe.height);
+  const px = g.getImageData(0, 0, probe.width, probe.height).data;
+  let drawn = 0;
+  for (let i = 0; i < px.length; i += 4) {
+    if (Math.abs(px[i] - 0x15) + Math.abs(px[i + 1] - 0x18) + Math.abs(px[i + 2] - 0x1c) > 24) drawn++;
+  }
+  return drawn / (px.length / 4);
+};
 window.addEventListener('error', e => stats.errors.push(String(e.message || e)));
 window.addEventListener('unhandledrejection', e => stats.errors.push('unhandled rejection: ' + String(e.reason)));
 
@@ -224,7 +239,8 @@ function onFrame(f) {
     setMatrix(jointAxes[i], frames[i + 1]);
   }
   setMatrix(tcpAxes, poseMatrix(f.tcp));
-  const hasTarget = Array.isArray(f.target);
+  // No target yet (a session before its first engage logs zeros): nothing to draw.
+  const hasTarget = Array.isArray(f.target) && f.target.some(v => v !== 0);
   targetAxes.visible = filteredAxes.visible = hasTarget;
   if (hasTarget) {
     setMatrix(targetAxes, poseMatrix(f.target));
@@ -309,8 +325,10 @@ function connect() {
     if (m.type === 'hello') onHello(m);
     else if (m.type === 'frame') onFrame(m);
   };
-  socket.onclose = () => {
+  socket.onopen = () => { stats.socketLog.push(`open ${Math.round(performance.now())} ms`); };
+  socket.onclose = e => {
     stats.disconnects = (stats.disconnects || 0) + 1;
+    stats.socketLog.push(`closed ${e.code} ${Math.round(performance.now())} ms`);
     $('banner').className = 'banner waiting';
     $('banner-state').textContent = 'disconnected';
     $('banner-reason').textContent = 'the urteleop process ended or closed the view; retrying';
