@@ -1,5 +1,7 @@
 #include "urteleop/view/frames.hpp"
 
+#include "urteleop/ur/realtime.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -48,43 +50,11 @@ void put_string(std::string& out, std::string_view text) {
   out += '"';
 }
 
-const char* robot_mode_text(ur::RobotMode m) {
-  switch (m) {
-    case ur::RobotMode::running:
-      return "running";
-    case ur::RobotMode::idle:
-      return "idle";
-    case ur::RobotMode::power_off:
-      return "power-off";
-    case ur::RobotMode::power_on:
-      return "power-on";
-    case ur::RobotMode::disconnected:
-      return "disconnected";
-    default:
-      return "other";
-  }
-}
-
-const char* safety_mode_text(ur::SafetyMode m) {
-  switch (m) {
-    case ur::SafetyMode::normal:
-      return "normal";
-    case ur::SafetyMode::reduced:
-      return "reduced";
-    case ur::SafetyMode::protective_stop:
-      return "protective-stop";
-    case ur::SafetyMode::safeguard_stop:
-      return "safeguard-stop";
-    default:
-      return "fault";
-  }
-}
-
 // Why the arm is not following, in a few words, for the banner.
 std::string reason_of(const teleop::StatusSnapshot& s) {
   if (s.safety_mode == ur::SafetyMode::protective_stop) return "protective stop";
   if (s.safety_mode != ur::SafetyMode::normal && s.safety_mode != ur::SafetyMode::reduced) {
-    return std::string("safety: ") + safety_mode_text(s.safety_mode);
+    return "safety stop: " + std::string(ur::to_string(s.safety_mode));
   }
   if (s.state == teleop::SupervisorState::invalid_input && s.implausible_reason != nullptr) {
     return std::string("implausible robot state: ") + s.implausible_reason;
@@ -101,7 +71,7 @@ std::string reason_of(const teleop::StatusSnapshot& s) {
     case teleop::SupervisorState::robot_stale:
       return "the robot's state stopped coming";
     case teleop::SupervisorState::robot_not_ready:
-      return std::string("robot not ready (") + robot_mode_text(s.robot_mode) + ")";
+      return "robot not ready (" + std::string(ur::to_string(s.robot_mode)) + ")";
     case teleop::SupervisorState::invalid_input:
       return "invalid input (non-finite or implausible)";
     case teleop::SupervisorState::stopped:
@@ -219,9 +189,9 @@ void frame_json(const teleop::StatusSnapshot& s, const FrameExtras& extras, std:
   put_key(out, "limited");
   put_string(out, held);
   put_key(out, "robot_mode");
-  put_string(out, robot_mode_text(s.robot_mode));
+  put_string(out, ur::to_string(s.robot_mode));
   put_key(out, "safety_mode");
-  put_string(out, safety_mode_text(s.safety_mode));
+  put_string(out, ur::to_string(s.safety_mode));
   put_key(out, "reason");
   put_string(out, extras.has_target ? reason_of(s) : "read-only view: no operator target");
   if (extras.contact_wrench) {

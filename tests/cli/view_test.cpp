@@ -120,7 +120,7 @@ TEST(ViewCli, TheRobotViewShowsTheSimulatorsJointsReadOnly) {
   const double initial_q[6] = {0.0, -M_PI / 2, M_PI / 2, -M_PI / 2, -M_PI / 2, 0.0};
   for (std::size_t i = 0; i < 6; ++i) EXPECT_NEAR((*frame)["q"][i].get<double>(), initial_q[i], 1e-4) << i;
   EXPECT_FALSE(frame->contains("target"));
-  EXPECT_EQ((*frame)["robot_mode"], "running");
+  EXPECT_EQ((*frame)["robot_mode"], "RUNNING");
 }
 
 TEST(ViewCli, UsageErrorsNameTheOption) {

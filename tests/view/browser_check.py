@@ -255,12 +255,19 @@ def run_replay(urteleop, outdir, chrome):
         slider_max = float(chrome.evaluate("document.getElementById('replay-slider').max"))
         if not 3.5 < slider_max <= 4.1:
             fail(f"the time slider ends at {slider_max} s, the log at about 4 s")
-        time.sleep(1.5)
+        # From the start, playing (the page took a while to load: the 4 s log may be over).
+        chrome.evaluate("(() => { const s = document.getElementById('replay-slider'); s.value = '0';"
+                        " s.dispatchEvent(new Event('input')); s.dispatchEvent(new Event('change')); return true; })()")
+        wait_for(chrome, "window.urteleopView.shown && window.urteleopView.shown.t < 0.5", "the replay's start")
+        if chrome.evaluate("document.getElementById('replay-play').textContent") == "play":
+            chrome.evaluate("document.getElementById('replay-play').click(), true")
+        time.sleep(2.2)  # the page's rate window
         stats = json.loads(chrome.evaluate("JSON.stringify(window.urteleopView)"))
         if stats["fps"] < 30:
             fail(f"replayed frames arrive at {stats['fps']:.1f}/s, under 30/s")
         # Pause, then seek with the slider as a person would: the page shows that moment.
         chrome.evaluate("document.getElementById('replay-play').click(), true")
+        wait_for(chrome, "document.getElementById('replay-play').textContent === 'play'", "the pause")
         chrome.evaluate("(() => { const s = document.getElementById('replay-slider'); s.value = '1.0';"
                         " s.dispatchEvent(new Event('input')); s.dispatchEvent(new Event('change')); return true; })()")
         wait_for(chrome, "window.urteleopView.shown && Math.abs(window.urteleopView.shown.t - 1.0) < 0.02",

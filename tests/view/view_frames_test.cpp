@@ -63,7 +63,7 @@ TEST(ViewFrames, FrameHoldsTheJointAnglesAndPosesAndTurnsNonFiniteIntoNull) {
   EXPECT_NEAR(j["target"][0].get<double>(), 0.51, 1e-9);
   EXPECT_TRUE(j["jerk"].is_null());
   EXPECT_EQ(j["state"], "robot-not-ready");
-  EXPECT_EQ(j["reason"], "robot not ready (power-off)");
+  EXPECT_EQ(j["reason"], "robot not ready (POWER_OFF)");
   EXPECT_FALSE(j.contains("wrench"));  // only when force feedback provides it
   FrameExtras extras;
   extras.contact_wrench = std::array<double, 6>{1, 2, 3, 0.1, 0.2, 0.3};

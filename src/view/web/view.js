@@ -260,7 +260,7 @@ function onFrame(f) {
   $('clutch').textContent = f.engaged ? 'engaged' : 'released';
   $('robot').textContent = `${f.robot_mode} / ${f.safety_mode}`;
   $('limited').textContent = f.limited || '–';
-  const protective = f.safety_mode !== 'normal' && f.safety_mode !== 'reduced';
+  const protective = f.safety_mode !== 'NORMAL' && f.safety_mode !== 'REDUCED';
   $('banner').className = 'banner ' + (protective ? 'fault' : (stateClass[f.state] || 'warn'));
   $('banner-state').textContent = protective ? f.safety_mode : f.state;
   $('banner-reason').textContent = f.reason || (f.engaged ? 'following the operator' : '');
@@ -309,6 +309,8 @@ function setupReplay(duration) {
   slider.addEventListener('change', () => { sliderHeld = false; });
 }
 function updateReplay(f) {
+  replayPlaying = !!f.playing;  // the server's clock decides (it stops at the end)
+  $('replay-play').textContent = replayPlaying ? 'pause' : 'play';
   if (!sliderHeld) $('replay-slider').value = String(f.t);
   $('replay-time').textContent = `${f.t.toFixed(2)} / ${hello.replay_duration_s.toFixed(2)} s`;
 }
