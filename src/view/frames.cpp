@@ -50,6 +50,36 @@ void put_string(std::string& out, std::string_view text) {
   out += '"';
 }
 
+// The fields after the first: `,"key":value`, each value written as above.
+class JsonFields {
+ public:
+  explicit JsonFields(std::string& out) : out_(&out) {}
+  void number(const char* key, double v) {
+    put_key(*out_, key);
+    put_number(*out_, v);
+  }
+  void integer(const char* key, std::uint64_t v) {
+    put_key(*out_, key);
+    *out_ += std::to_string(v);
+  }
+  void boolean(const char* key, bool v) {
+    put_key(*out_, key);
+    *out_ += v ? "true" : "false";
+  }
+  void text(const char* key, std::string_view v) {
+    put_key(*out_, key);
+    put_string(*out_, v);
+  }
+  template <std::size_t N>
+  void array(const char* key, const std::array<double, N>& v) {
+    put_key(*out_, key);
+    put_array(*out_, v);
+  }
+
+ private:
+  std::string* out_;
+};
+
 // Why the arm is not following, in a few words, for the banner.
 std::string reason_of(const teleop::StatusSnapshot& s) {
   if (s.safety_mode == ur::SafetyMode::protective_stop) return "protective stop";
@@ -144,67 +174,42 @@ std::string hello_json(const HelloInfo& info) {
 void frame_json(const teleop::StatusSnapshot& s, const FrameExtras& extras, std::string& out) {
   out.clear();
   out += "{\"type\":\"frame\"";
-  put_key(out, "t");
-  put_number(out, s.time_s);
-  put_key(out, "robot_seq");
-  out += std::to_string(s.robot_sequence);
-  put_key(out, "cycles");
-  out += std::to_string(s.cycles);
-  put_key(out, "rate_hz");
-  put_number(out, s.rate_hz);
-  put_key(out, "cycle_us");
-  put_number(out, s.cycle_time_us);
-  put_key(out, "missed");
-  out += std::to_string(s.missed_deadlines);
-  put_key(out, "q");
-  put_array(out, s.q_rad);
-  put_key(out, "tcp");
-  put_array(out, s.tcp_pose);
-  put_key(out, "tcp_v");
-  put_array(out, s.tcp_twist);
-  put_key(out, "speed");
-  put_number(out, s.tcp_speed_mps);
-  put_key(out, "acc");
-  put_number(out, s.tcp_acceleration_mps2);
-  put_key(out, "jerk");
-  put_number(out, s.tcp_jerk_mps3);
+  JsonFields f(out);
+  f.number("t", s.time_s);
+  f.integer("robot_seq", s.robot_sequence);
+  f.integer("cycles", s.cycles);
+  f.number("rate_hz", s.rate_hz);
+  f.number("cycle_us", s.cycle_time_us);
+  f.integer("missed", s.missed_deadlines);
+  f.array("q", s.q_rad);
+  f.array("tcp", s.tcp_pose);
+  f.array("tcp_v", s.tcp_twist);
+  f.number("speed", s.tcp_speed_mps);
+  f.number("acc", s.tcp_acceleration_mps2);
+  f.number("jerk", s.tcp_jerk_mps3);
   if (extras.has_target) {
-    put_key(out, "target");
-    put_array(out, s.target_pose);
-    put_key(out, "target_f");
-    put_array(out, s.filtered_target_pose);
-    put_key(out, "err_mm");
-    put_number(out, s.position_error_mm);
-    put_key(out, "err_mrad");
-    put_number(out, s.rotation_error_rad * 1e3);
+    f.array("target", s.target_pose);
+    f.array("target_f", s.filtered_target_pose);
+    f.number("err_mm", s.position_error_mm);
+    f.number("err_mrad", s.rotation_error_rad * 1e3);
   }
-  put_key(out, "engaged");
-  out += s.engaged ? "true" : "false";
-  put_key(out, "state");
-  put_string(out, teleop::to_string(s.state));
-  put_key(out, "flags");
-  out += std::to_string(s.flags);
+  f.boolean("engaged", s.engaged);
+  f.text("state", teleop::to_string(s.state));
+  f.integer("flags", s.flags);
   char held[160] = "";
   teleop::describe_flags(s.flags, held, sizeof held);
-  put_key(out, "limited");
-  put_string(out, held);
-  put_key(out, "robot_mode");
-  put_string(out, ur::to_string(s.robot_mode));
-  put_key(out, "safety_mode");
-  put_string(out, ur::to_string(s.safety_mode));
-  put_key(out, "reason");
-  put_string(out, extras.has_target ? reason_of(s) : "read-only view: no operator target");
+  f.text("limited", held);
+  f.text("robot_mode", ur::to_string(s.robot_mode));
+  f.text("safety_mode", ur::to_string(s.safety_mode));
+  f.text("reason", extras.has_target ? reason_of(s) : "read-only view: no operator target");
   if (extras.contact_wrench) {
-    put_key(out, "wrench");
-    put_array(out, *extras.contact_wrench);
+    f.array("wrench", *extras.contact_wrench);
   }
   if (extras.feedback_force_n) {
-    put_key(out, "feedback_n");
-    put_array(out, *extras.feedback_force_n);
+    f.array("feedback_n", *extras.feedback_force_n);
   }
   if (extras.replay_playing) {
-    put_key(out, "playing");
-    out += "true";
+    f.boolean("playing", true);
   }
   out += '}';
 }

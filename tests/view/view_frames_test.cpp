@@ -29,7 +29,16 @@ TEST(ViewFrames, HelloCarriesTheModelsDhFramesLimitsAndWorkspace) {
   info.limits.linear_speed_mps = 0.3;
   info.workspace.min_m = {-0.5, -0.6, 0.1};
   info.source = "demo";
+  ContactShape table;
+  table.kind = ContactShape::Kind::plane;
+  table.point_m = {0.0, 0.0, 0.05};
+  table.normal = {0.0, 0.0, 1.0};
+  info.contacts.push_back(table);
   const nlohmann::json j = nlohmann::json::parse(hello_json(info));
+  ASSERT_EQ(j["contacts"].size(), 1U);
+  EXPECT_EQ(j["contacts"][0]["kind"], "plane");
+  EXPECT_DOUBLE_EQ(j["contacts"][0]["point_m"][2].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(j["contacts"][0]["normal"][2].get<double>(), 1.0);
   const kinematics::RobotModel& m = kinematics::model(kinematics::ModelId::ur10);
   EXPECT_EQ(j["type"], "hello");
   EXPECT_EQ(j["model"], "ur10");

@@ -162,6 +162,12 @@ std::string upgrade_request(const std::string& path = "/ws") {
          std::string(kRfcSampleKey) + "\r\nSec-WebSocket-Version: 13\r\n\r\n";
 }
 
+// Sends the upgrade; true when the 101 response has been read (frames follow).
+bool upgrade_view_socket(ViewTestSocket& s) {
+  s.send_all(upgrade_request());
+  return s.read_http_response().find("HTTP/1.1 101") == 0;
+}
+
 // A temporary web root with a page and a three.js stand-in file.
 class ViewServerTest : public ::testing::Test {
  protected:
@@ -252,8 +258,7 @@ TEST_F(ViewServerTest, LargeFramesUseTheSixtyFourBitLength) {
   ViewServer server(config(), counting.source());
   server.start();
   ViewTestSocket s(server.port());
-  s.send_all(upgrade_request());
-  ASSERT_NE(s.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(s));
   ASSERT_TRUE(read_ws_frame(s));  // hello
   const auto frame = read_ws_frame(s);
   ASSERT_TRUE(frame);
@@ -271,8 +276,7 @@ TEST_F(ViewServerTest, FramesComeAtMostAtTheConfiguredRate) {
   ViewServer server(c, counting.source());
   server.start();
   ViewTestSocket s(server.port());
-  s.send_all(upgrade_request());
-  ASSERT_NE(s.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(s));
   ASSERT_TRUE(read_ws_frame(s));  // hello
   int frames = 0;
   const auto start = std::chrono::steady_clock::now();
@@ -289,8 +293,7 @@ TEST_F(ViewServerTest, MaskedClientTextReachesTheSourceAndPingIsAnsweredWithPong
   ViewServer server(config(), counting.source());
   server.start();
   ViewTestSocket s(server.port());
-  s.send_all(upgrade_request());
-  ASSERT_NE(s.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(s));
   s.send_all(client_frame(0x1, R"({"seek_s":2.5})"));
   s.send_all(client_frame(0x9, "ping-payload"));
   bool pong = false;
@@ -320,8 +323,7 @@ TEST_F(ViewServerTest, AnUnmaskedClientFrameIsAProtocolErrorClosedWith1002) {
   ViewServer server(config(), counting.source());
   server.start();
   ViewTestSocket s(server.port());
-  s.send_all(upgrade_request());
-  ASSERT_NE(s.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(s));
   s.send_all(client_frame(0x1, "not masked", false));
   std::optional<WsFrame> close;
   for (int i = 0; i < 200; ++i) {
@@ -346,8 +348,7 @@ TEST_F(ViewServerTest, AClientThatDoesNotReadMissesFramesInsteadOfQueueingThem) 
   ViewServer server(c, counting.source());
   server.start();
   ViewTestSocket slow(server.port(), 4096);
-  slow.send_all(upgrade_request());
-  ASSERT_NE(slow.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(slow));
   // Not reading: the kernel buffers fill within a frame or two, then the server must drop.
   for (int i = 0; i < 300 && server.stats().frames_dropped < 20; ++i) std::this_thread::sleep_for(10ms);
   const ServerStats stalled = server.stats();
@@ -415,8 +416,7 @@ TEST_F(ViewServerTest, BadRequestsGetAClearErrorNamingWhatWasWrong) {
   EXPECT_EQ(r.rfind("HTTP/1.1 400", 0), 0U) << r;
   // One client allowed: the second is refused with a reason.
   ViewTestSocket first(server.port());
-  first.send_all(upgrade_request());
-  ASSERT_NE(first.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(first));
   for (int i = 0; i < 100 && server.stats().clients == 0; ++i) std::this_thread::sleep_for(10ms);
   r = ask(upgrade_request());
   EXPECT_EQ(r.rfind("HTTP/1.1 503", 0), 0U) << r;
@@ -439,8 +439,7 @@ TEST_F(ViewServerTest, APageReportIsKeptAndRecentFramesCanBeFetchedByNumber) {
   }
   EXPECT_EQ(server.last_report(), R"({"fps":59.5})");
   ViewTestSocket ws(server.port());
-  ws.send_all(upgrade_request());
-  ASSERT_NE(ws.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(ws));
   ASSERT_TRUE(read_ws_frame(ws));
   const auto frame = read_ws_frame(ws);
   ASSERT_TRUE(frame);
@@ -456,8 +455,7 @@ TEST_F(ViewServerTest, StopClosesClientsAndANonLoopbackNameIsRefusedClearly) {
   auto server = std::make_unique<ViewServer>(config(), counting.source());
   server->start();
   ViewTestSocket s(server->port());
-  s.send_all(upgrade_request());
-  ASSERT_NE(s.read_http_response().find("101"), std::string::npos);
+  ASSERT_TRUE(upgrade_view_socket(s));
   server->stop();
   server.reset();
   // The socket ends: reads return end of stream (after any frames already sent).
