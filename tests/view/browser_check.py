@@ -265,6 +265,21 @@ def run_replay(urteleop, outdir, chrome):
         stats = json.loads(chrome.evaluate("JSON.stringify(window.urteleopView)"))
         if stats["fps"] < 30:
             fail(f"replayed frames arrive at {stats['fps']:.1f}/s, under 30/s")
+        # "pause display" freezes the drawing, not the stream; "resume display" draws again.
+        chrome.evaluate("document.getElementById('pause').click(), true")
+        before = json.loads(chrome.evaluate("JSON.stringify(window.urteleopView)"))
+        time.sleep(0.6)
+        paused = json.loads(chrome.evaluate("JSON.stringify(window.urteleopView)"))
+        chrome.evaluate("document.getElementById('pause').click(), true")
+        time.sleep(0.6)
+        resumed = json.loads(chrome.evaluate("JSON.stringify(window.urteleopView)"))
+        if paused["framesApplied"] != before["framesApplied"] or paused["frames"] <= before["frames"]:
+            fail(f"pause display: drawn {before['framesApplied']} -> {paused['framesApplied']}, "
+                 f"received {before['frames']} -> {paused['frames']}")
+        if resumed["framesApplied"] <= paused["framesApplied"]:
+            fail("resume display: no frame drawn after resuming")
+        print(f"replay: display paused for 0.6 s: {paused['frames'] - before['frames']} frames received, none drawn; "
+              f"resumed: drawing again", flush=True)
         # Pause, then seek with the slider as a person would: the page shows that moment.
         chrome.evaluate("document.getElementById('replay-play').click(), true")
         wait_for(chrome, "document.getElementById('replay-play').textContent === 'play'", "the pause")
