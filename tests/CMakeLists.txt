@@ -24,9 +24,11 @@ if(TARGET test_view)
   target_include_directories(test_view SYSTEM PRIVATE ${BOOST_BEAST_INCLUDE_DIR})
 endif()
 # The live view in Debian's headless chromium (tests/view/browser_check.py; skipped, exit 77,
-# when chromium is absent). Screenshots go to the build tree's view-screenshots/.
+# when chromium is absent). Screenshots go to the build tree's view-screenshots/. The release tree
+# runs them; a sanitizer tree tests the view's server through test_view instead (its frame-rate
+# check is a real-time figure, and the instrumented binary is several times slower).
 find_package(Python3 COMPONENTS Interpreter)
-if(Python3_Interpreter_FOUND)
+if(Python3_Interpreter_FOUND AND NOT URTELEOP_SANITIZE)
   foreach(scenario demo replay)
     add_test(NAME view.browser_${scenario}
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/view/browser_check.py ${scenario}
