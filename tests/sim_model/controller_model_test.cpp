@@ -323,8 +323,8 @@ TEST(SafetyLimits, CrossingASafetyPlaneDeceleratesTheArmToAProtectiveStop) {
   EXPECT_LT(stop.event.value, 0.05 * model.cycle_period_s() + 1e-9);
 }
 
-TEST(SafetyLimits, TheForceLimitCannotTripWithoutAContactModel) {
-  // The model produces no TCP force (docs/SIMULATOR.md): even a tiny limit never trips.
+TEST(SafetyLimits, TheForceLimitCannotTripInFreeSpace) {
+  // Without contact geometry the TCP force is zero (docs/SIMULATOR.md): even a tiny limit never trips.
   SafetyLimits limits;
   limits.tcp_force_N = 1e-6;
   ControllerModel model(with_safety(limits));

@@ -162,6 +162,31 @@ safety:
   EXPECT_NO_THROW(ControllerModel{c.controller});
 }
 
+TEST(ServerConfigYaml, TheContactEnvironmentIsRead) {
+  const std::string yaml = R"(
+contact:
+  tcp_radius: 0.02
+  arm_stiffness: 5.0e4
+  planes:
+    - {normal: [0, 0, 2], offset: 0.1, stiffness: 1.0e4, damping: 50}
+  boxes:
+    - {center: [0.5, 0, 0.2], size: [0.1, 0.2, 0.3]}
+)";
+  const ServerConfig c = parse_server_config(yaml, "test.yaml");
+  const ContactEnvironment& e = c.controller.contact;
+  EXPECT_DOUBLE_EQ(e.tcp_radius_m, 0.02);
+  EXPECT_DOUBLE_EQ(e.arm_stiffness_npm, 5.0e4);
+  ASSERT_EQ(e.plane_count, 1U);
+  EXPECT_DOUBLE_EQ(e.planes[0].normal.z(), 1.0);
+  EXPECT_DOUBLE_EQ(e.planes[0].offset_m, 0.1);
+  EXPECT_DOUBLE_EQ(e.planes[0].material.stiffness_npm, 1.0e4);
+  EXPECT_DOUBLE_EQ(e.planes[0].material.damping_nspm, 50.0);
+  ASSERT_EQ(e.box_count, 1U);
+  EXPECT_DOUBLE_EQ(e.boxes[0].half_size_m.z(), 0.15);
+  EXPECT_DOUBLE_EQ(e.boxes[0].material.stiffness_npm, ContactMaterial{}.stiffness_npm);
+  EXPECT_NO_THROW(ControllerModel{c.controller});
+}
+
 std::string error_of(const std::string& yaml) {
   try {
     (void)parse_server_config(yaml, "sim.yaml");
@@ -176,6 +201,12 @@ TEST(ServerConfigYaml, ErrorsNameFileLineAndKey) {
   EXPECT_NE(error_of("safety:\n  tcp_speed: 0\n").find("safety.tcp_speed: must be > 0"), std::string::npos);
   EXPECT_NE(error_of("script_switch:\n  old_motion: drift\n").find("script_switch.old_motion"), std::string::npos);
   EXPECT_NE(error_of("safety:\n  planes:\n    - {normal: [0, 0, 0], offset: 1}\n").find("must not be zero"),
+            std::string::npos);
+  EXPECT_EQ(error_of("contact:\n  planes:\n    - {normal: [0, 0, 1], offset: 0, stiffness: 0}\n"),
+            "sim.yaml:3: contact.planes[0].stiffness: must be > 0");
+  EXPECT_NE(error_of("contact:\n  boxes:\n    - {center: [0, 0, 0], size: [1, 0, 1]}\n").find("contact.boxes[0].size"),
+            std::string::npos);
+  EXPECT_NE(error_of("contact:\n  planes:\n    - {normal: [0, 0, 1]}\n").find("needs normal and offset"),
             std::string::npos);
   EXPECT_EQ(error_of("faults:\n  drop_probability: 2\n"),
             "sim.yaml:2: faults.drop_probability: must be in [0, 1], got 2");

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -270,6 +271,31 @@ TEST(ServerRtdeOutputs, UnavailableOutputsAreNotFoundAsOnTheRealVersion) {
   const auto reply = client.setup_outputs("timestamp,ft_raw_wrench,target_base_wrench,output_int_register_5");
   EXPECT_EQ(reply.types, "DOUBLE,NOT_FOUND,NOT_FOUND,INT32");
   EXPECT_EQ(reply.recipe_id, 0);
+}
+
+TEST(ServerRtdeOutputs, TheContactWrenchIsInTcpForceItsScalarAndTheRawFlangeWrench) {
+  // The arm at rest with its TCP sphere 1 mm into a table's top: a steady contact force.
+  ServerConfig config = loopback_config(ControllerSeries::e_series);
+  const double tcp_z = ControllerModel{config.controller}.state().tcp_pose_actual[2];
+  ContactEnvironment& env = config.controller.contact;
+  env.tcp_radius_m = 0.01;
+  env.planes[0] = ContactPlane{math::Vec3::UnitZ(), tcp_z - 0.01 + 0.001, ContactMaterial{2.0e4, 0.0}};
+  env.plane_count = 1;
+  const double expected_n = 2.0e4 * 0.001 * env.arm_stiffness_npm / (env.arm_stiffness_npm + 2.0e4);
+  SimServer server{config};
+  server.start();
+  Rtde client{server.port(ServerPort::rtde)};
+  const auto reply = client.setup_outputs("actual_TCP_force,tcp_force_scalar,ft_raw_wrench", 125.0);
+  ASSERT_EQ(reply.types, "VECTOR6D,DOUBLE,VECTOR6D");
+  const ur::RtdeRecipe recipe = recipe_of(reply);
+  client.start();
+  const auto data = client.next_data(recipe);
+  ASSERT_TRUE(data);
+  EXPECT_NEAR(data->values[0].as_double(2), expected_n, 1e-6);
+  EXPECT_NEAR(data->values[0].as_double(0), 0.0, 1e-9);
+  EXPECT_NEAR(data->values[1].as_double(0), expected_n, 1e-6);
+  const auto& raw = data->values[2];
+  EXPECT_NEAR(std::hypot(raw.as_double(0), raw.as_double(1), raw.as_double(2)), expected_n, 1e-6);
 }
 
 // ---- registers in the cycle ------------------------------------------------------------------------

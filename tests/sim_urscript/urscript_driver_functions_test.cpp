@@ -131,6 +131,18 @@ TEST(UrscriptDriverFunctions, JointStateGetters) {
   EXPECT_EQ(r.messages[3], "[1, 2, 3, 4, 5, 6]");
 }
 
+TEST(UrscriptDriverFunctions, TcpForceIsTheHostsContactWrenchAsAPose) {
+  RecordingHost host;
+  host.wrench = {0, 0, 12.5, 0, 0, 0};
+  const ScriptRun r = run_on(host,
+                             "f = get_tcp_force()\n"
+                             "textmsg(f)\n"
+                             "textmsg(f[2])\n");
+  ASSERT_EQ(r.messages.size(), 2U) << r.error;
+  EXPECT_EQ(r.messages[0], "p[0, 0, 12.5, 0, 0, 0]");
+  EXPECT_EQ(r.messages[1], "12.5");
+}
+
 TEST(UrscriptDriverFunctions, JointHistoryReadsBackAndRefusesBeyondWhatIsKept) {
   RecordingHost host;
   host.history = {{1, 1, 1, 1, 1, 1}, {2, 2, 2, 2, 2, 2}};
@@ -194,8 +206,9 @@ TEST(UrscriptDriverFunctions, InverseKinematicsHasSolutionAndSafetyLimits) {
   EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(p[5, 0, 0, 0, 0, 0])"), "False");
   // A pose the flange reaches is reachable for a 10 cm TCP only if the flange can go 10 cm back.
   EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(get_forward_kin(), tcp=p[0, 0, 0.1, 0, 0, 0])"), "True");
-  EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(p[1.6, 0.164, 0.3, 0, 1.5708, 0], tcp=p[0, 0, 0.5, 0, 0, 0])"),
-            "True");
+  EXPECT_EQ(
+      print_driver_call("get_inverse_kin_has_solution(p[1.6, 0.164, 0.3, 0, 1.5708, 0], tcp=p[0, 0, 0.5, 0, 0, 0])"),
+      "True");
   EXPECT_EQ(print_driver_call("get_inverse_kin_has_solution(p[1.6, 0.164, 0.3, 0, 1.5708, 0])"), "False");
   EXPECT_EQ(print_driver_call("is_within_safety_limits([0, -1.5, 1.5, -1.5, -1.5, 0])"), "True");
   EXPECT_EQ(print_driver_call("is_within_safety_limits([7, -1.5, 1.5, -1.5, -1.5, 0])"), "False");

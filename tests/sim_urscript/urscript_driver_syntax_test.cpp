@@ -66,7 +66,8 @@ TEST(UrscriptDriverSyntax, ParsesSeveralStatementsOnOneLine) {
 
 TEST(UrscriptDriverSyntax, EvaluatesSeveralStatementsOnOneLine) {
   EXPECT_EQ(syntax_printed("a = 1 b = a + 1 textmsg(a, b)\n"), std::vector<std::string>{"12"});
-  EXPECT_EQ(syntax_printed("def prog():\n  x = 2 y = 3 global z = x * y\n  textmsg(z)\nend\n"), std::vector<std::string>{"6"});
+  EXPECT_EQ(syntax_printed("def prog():\n  x = 2 y = 3 global z = x * y\n  textmsg(z)\nend\n"),
+            std::vector<std::string>{"6"});
 }
 
 TEST(UrscriptDriverSyntax, ParsesAVariableNamedP) {

@@ -32,6 +32,7 @@ class RecordingHost : public ScriptHost {
   /// Past actual joints, newest first (get_actual_joint_positions_history).
   std::vector<JointVector> history{};
   JointVector torques{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  std::array<double, 6> wrench{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   UrPoseVector waypoint{};
   Payload payload{};
   ArmMode mode{ArmMode::position};
@@ -95,6 +96,7 @@ class RecordingHost : public ScriptHost {
   std::uint32_t joint_history_length() const override { return static_cast<std::uint32_t>(history.size()); }
   UrPoseVector target_waypoint() const override { return waypoint; }
   JointVector joint_torques() const override { return torques; }
+  std::array<double, 6> tcp_force() const override { return wrench; }
   Payload target_payload() const override { return payload; }
   ArmMode arm_mode() const override { return mode; }
   void set_tcp_offset(const math::Pose& tcp_offset) override { kinematics_.set_tcp_offset(tcp_offset); }

@@ -152,6 +152,8 @@ ControllerModel::ControllerModel(const SimControllerConfig& config)
   state_.motor_temperature_C.fill(30.0);
   state_.joint_voltage_V.fill(48.0);
   state_.tcp_offset = math::to_ur_pose(config.tcp_offset);
+  validate(config.contact);
+  apply_contact();
   update_derived();
   record_history();
   const math::Vec3 elbow = elbow_position(kinematics_.model(), state_.target.q_rad);
@@ -209,6 +211,7 @@ void ControllerModel::step() {
   ++state_.cycle;
   state_.time_s = static_cast<double>(state_.cycle) * dt;
   update_actual(previous);
+  apply_contact();
   update_derived(twist_known ? &twist : nullptr);
   record_history();
   check_safety_limits(previous_twist);
@@ -334,6 +337,30 @@ void ControllerModel::update_actual(const JointState& previous_target) {
   state_.actual = actual_clean_;
   if (config_.encoder_noise_rad > 0.0)
     for (double& q : state_.actual.q_rad) q += config_.encoder_noise_rad * next_gaussian();
+}
+
+void ControllerModel::apply_contact() {
+  if (config_.contact.empty()) return;
+  // Where the servo holds the TCP (the undeflected actual joints) and how fast it moves there.
+  const math::Pose flange = kinematics_.forward_flange(actual_clean_.q_rad);
+  const math::Pose tcp = flange * kinematics_.tcp_offset();
+  const math::Mat6 jacobian = kinematics_.jacobian(actual_clean_.q_rad);
+  const Vec6 twist = jacobian * as_vec(actual_clean_.qd_radps);
+  const ContactResult contact = contact_at(config_.contact, tcp.position_m, twist.head<3>());
+  state_.contact_penetration_m = contact.penetration_m;
+  // The sphere's contact forces act along normals through its centre: no torque about the TCP.
+  const Vec6 wrench = (Vec6() << contact.force_n, math::Vec3::Zero()).finished();
+  state_.tcp_force = as_array(wrench);
+  const math::Mat3 flange_rt = flange.rotation.transpose();
+  const math::Vec3 lever = tcp.position_m - flange.position_m;
+  const Vec6 raw = (Vec6() << flange_rt * contact.force_n, flange_rt * lever.cross(contact.force_n)).finished();
+  state_.ft_raw_wrench = as_array(raw);
+  if (contact.contacts == 0) return;
+  // The surfaces hold the TCP off its servo goal: the reported joints are deflected accordingly.
+  const Vec6 deflection = (Vec6() << contact.deflection_m, math::Vec3::Zero()).finished();
+  const Vec6 dq = jacobian.partialPivLu().solve(deflection);
+  if (!dq.allFinite()) return;
+  for (std::size_t i = 0; i < 6; ++i) state_.actual.q_rad[i] += dq[static_cast<Eigen::Index>(i)];
 }
 
 void ControllerModel::update_derived(const Vec6* target_twist) {

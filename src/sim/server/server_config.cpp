@@ -225,6 +225,61 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
        }},
   };
 
+  // The contact environment (docs/SIMULATOR.md, "Contact"): planes and boxes, base frame.
+  ContactEnvironment& contact = c.controller.contact;
+  const auto material = [&](const YAML::Node& n, const std::string& key) {
+    ContactMaterial m;
+    if (n["stiffness"]) {
+      m.stiffness_npm = in.in_range(n["stiffness"], key + ".stiffness", 1e8, " N/m");
+      if (m.stiffness_npm <= 0) in.fail(n["stiffness"], key + ".stiffness", "must be > 0");
+    }
+    if (n["damping"]) m.damping_nspm = in.in_range(n["damping"], key + ".damping", 1e6, " N s/m");
+    return m;
+  };
+  const std::map<std::string, Reader::Handler> contact_keys{
+      {"tcp_radius", [&](auto& n, auto& k) { contact.tcp_radius_m = in.in_range(n, k, 1.0, " m"); }},
+      {"arm_stiffness",
+       [&](auto& n, auto& k) {
+         contact.arm_stiffness_npm = in.in_range(n, k, 1e9, " N/m");
+         if (contact.arm_stiffness_npm <= 0) in.fail(n, k, "must be > 0");
+       }},
+      {"planes",
+       [&](const YAML::Node& n, const std::string& k) {
+         if (!n.IsSequence()) in.fail(n, k, "expected a list of {normal: [x, y, z], offset: m, stiffness, damping}");
+         if (n.size() > ContactEnvironment::kMaxPlanes) in.fail(n, k, "at most 8 planes");
+         contact.plane_count = 0;
+         for (std::size_t i = 0; i < n.size(); ++i) {
+           const std::string key = k + "[" + std::to_string(i) + "]";
+           in.expect_keys(n[i], key, {"normal", "offset", "stiffness", "damping"});
+           if (!n[i]["normal"] || !n[i]["offset"]) in.fail(n[i], key, "needs normal and offset");
+           const auto normal = in.numbers<3>(n[i]["normal"], key + ".normal");
+           const math::Vec3 v(normal[0], normal[1], normal[2]);
+           if (!(v.norm() > 1e-9)) in.fail(n[i]["normal"], key + ".normal", "must not be zero");
+           contact.planes[i] =
+               ContactPlane{v.normalized(), in.number(n[i]["offset"], key + ".offset"), material(n[i], key)};
+           contact.plane_count = i + 1;
+         }
+       }},
+      {"boxes",
+       [&](const YAML::Node& n, const std::string& k) {
+         if (!n.IsSequence())
+           in.fail(n, k, "expected a list of {center: [x, y, z], size: [x, y, z], stiffness, damping}");
+         if (n.size() > ContactEnvironment::kMaxBoxes) in.fail(n, k, "at most 8 boxes");
+         contact.box_count = 0;
+         for (std::size_t i = 0; i < n.size(); ++i) {
+           const std::string key = k + "[" + std::to_string(i) + "]";
+           in.expect_keys(n[i], key, {"center", "size", "stiffness", "damping"});
+           if (!n[i]["center"] || !n[i]["size"]) in.fail(n[i], key, "needs center and size");
+           const auto center = in.numbers<3>(n[i]["center"], key + ".center");
+           const auto size = in.numbers<3>(n[i]["size"], key + ".size");
+           const math::Vec3 edges(size[0], size[1], size[2]);
+           if (!(edges.minCoeff() > 0.0)) in.fail(n[i]["size"], key + ".size", "every edge must be > 0 m");
+           contact.boxes[i] = ContactBox{math::Vec3(center[0], center[1], center[2]), edges / 2.0, material(n[i], key)};
+           contact.box_count = i + 1;
+         }
+       }},
+  };
+
   const std::map<std::string, Reader::Handler> top_keys{
       {"model",
        [&](auto& n, auto& k) {
@@ -295,6 +350,7 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
        }},
       {"script_switch", [&](auto& n, auto& k) { in.mapping(n, k, switch_keys); }},
       {"safety", [&](auto& n, auto& k) { in.mapping(n, k, safety_keys); }},
+      {"contact", [&](auto& n, auto& k) { in.mapping(n, k, contact_keys); }},
   };
   in.mapping(root, "", top_keys);
   if (takeover_s || old_motion) {

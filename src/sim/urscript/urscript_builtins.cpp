@@ -1239,6 +1239,7 @@ const std::array kBuiltins{
     fn("get_actual_tool_flange_pose", {}, kValue, get_actual_tool_flange_pose),
     fn("get_target_waypoint", {}, kValue, pose_state<&ScriptHost::target_waypoint>),
     fn("get_joint_torques", {}, kValue, list_state<&ScriptHost::joint_torques>),
+    fn("get_tcp_force", {}, kValue, pose_state<&ScriptHost::tcp_force>),
     fn("is_steady", {}, kValue, is_steady),
     fn("get_inverse_kin_has_solution",
        {req("pose"), opt("qnear"), real("maxPositionError", 1e-10), real("maxOrientationError", 1e-10), opt("tcp")},

@@ -8,6 +8,7 @@
 
 #include "urteleop/kinematics/kinematics.hpp"
 #include "urteleop/math/pose.hpp"
+#include "urteleop/sim/model/contact.hpp"
 #include "urteleop/sim/model/dropping_ring.hpp"
 #include "urteleop/sim/model/motion.hpp"
 #include "urteleop/sim/model/rtde_inputs.hpp"
@@ -89,7 +90,7 @@ struct SafetyPlane {
 struct SafetyLimits {
   static constexpr double kOff = std::numeric_limits<double>::infinity();
   double tcp_speed_mps{kOff};
-  /// Checked against the TCP force, which the model does not produce (no contact): cannot trip.
+  /// Checked against the contact force at the TCP (SimControllerConfig::contact).
   double tcp_force_N{kOff};
   double power_W{kOff};
   double momentum_kgmps{kOff};
@@ -127,6 +128,8 @@ struct SimControllerConfig {
   double position_limit_slack_rad{1e-9};
   MotionPolicy policy{};
   SafetyLimits safety{};
+  /// What the TCP can touch (none by default).
+  ContactEnvironment contact{};
 };
 
 /// Everything the realtime packet (and RTDE's common outputs) carries. Currents, torques and
@@ -148,7 +151,11 @@ struct ControllerState {
   math::UrPoseVector tcp_offset{};           // flange → TCP, as set_tcp last set it (RTDE tcp_offset)
   std::array<double, 6> tcp_speed_actual{};  // [v m/s; ω rad/s], base frame
   std::array<double, 6> tcp_speed_target{};
+  /// The wrench the environment applies to the TCP: [F N; torque N·m about the TCP], base frame.
   std::array<double, 6> tcp_force{};
+  /// The same wrench at the tool flange in the flange frame (e-Series ft_raw_wrench).
+  std::array<double, 6> ft_raw_wrench{};
+  double contact_penetration_m{0.0};  // deepest surface penetration of the TCP sphere
   std::array<double, 3> tool_accelerometer_mps2{0.0, 0.0, 9.81};
   std::array<double, 3> elbow_position_m{};
   std::array<double, 3> elbow_velocity_mps{};
@@ -273,8 +280,9 @@ class ControllerModel final : public ScriptHost {
   bool actual_joint_positions_back(std::uint32_t steps, JointVector& q) const override;
   std::uint32_t joint_history_length() const override { return kJointHistoryLength; }
   math::UrPoseVector target_waypoint() const override;
-  /// No dynamics and no contact: the torque beyond what moving the arm needs is zero.
+  /// No dynamics: the torque beyond what moving the arm needs is reported as zero (contact too).
   JointVector joint_torques() const override { return {}; }
+  std::array<double, 6> tcp_force() const override { return state_.tcp_force; }
   Payload target_payload() const override { return payload_; }
   ArmMode arm_mode() const override { return arm_mode_; }
   void set_tcp_offset(const math::Pose& tcp_offset) override;
@@ -327,6 +335,8 @@ class ControllerModel final : public ScriptHost {
   void check_safety_limits(const math::Vec6& previous_tcp_twist);
   void begin_category_2_stop(ProtectiveStopCause cause, int index, double value);
   void update_actual(const JointState& previous_target);
+  /// The contact environment at the actual TCP: wrench, penetration, the deflected actual joints.
+  void apply_contact();
   /// Recomputes poses and twists; `target_twist` when the generator knew it exactly.
   void update_derived(const math::Vec6* target_twist = nullptr);
   void push_event(const ModelEvent& event) { events_.push(event); }

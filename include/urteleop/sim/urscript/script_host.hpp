@@ -212,6 +212,8 @@ class ScriptHost {
   virtual UrPoseVector target_waypoint() const = 0;
   /// Joint torques net of what moving the arm itself needs (URScript's get_joint_torques).
   virtual JointVector joint_torques() const = 0;
+  /// The wrench the environment applies at the TCP, base frame (URScript's get_tcp_force).
+  virtual std::array<double, 6> tcp_force() const = 0;
   virtual Payload target_payload() const = 0;
   virtual ArmMode arm_mode() const = 0;
 
