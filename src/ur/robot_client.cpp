@@ -71,6 +71,7 @@ constexpr std::array kRtdeOutputRows{
     RtdeOutputRow{"actual_qd", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.qd); }},
     RtdeOutputRow{"actual_TCP_pose", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.tcp_pose); }},
     RtdeOutputRow{"actual_TCP_speed", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.tcp_twist); }},
+    RtdeOutputRow{"actual_TCP_force", [](const RtdeValue& v, RobotState& o) noexcept { set6(v, o.tcp_force); }},
     RtdeOutputRow{"robot_mode", [](const RtdeValue& v,
                                    RobotState& o) noexcept { o.robot_mode = static_cast<RobotMode>(v.as_int32()); }},
     RtdeOutputRow{"safety_mode", [](const RtdeValue& v,

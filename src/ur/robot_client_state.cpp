@@ -9,6 +9,7 @@ void fill_from_realtime(const RealtimeState& packet, RobotState& out) noexcept {
   out.qd = packet.qd_actual;
   out.tcp_pose = packet.tcp_pose_actual;
   out.tcp_twist = packet.tcp_speed_actual;
+  out.tcp_force = packet.tcp_force;
   out.robot_mode = packet.robot_mode;
   out.safety_mode = packet.safety_mode;
   out.program_running = packet.layout >= RealtimeLayout::v3_2 && packet.program_state == ProgramState::running;

@@ -117,5 +117,30 @@ TEST(ServerRobotClient, PacketsOlderThanTheNewestAreDroppedAndCounted) {
   }
 }
 
+TEST(ServerRobotClient, TheContactWrenchReachesRobotStateOverRealtimeAndRtde) {
+  // The arm at rest with its TCP sphere 2 mm into a table: a steady wrench on both interfaces.
+  ServerConfig config = loopback_config();
+  const double tcp_z = ControllerModel{config.controller}.state().tcp_pose_actual[2];
+  ContactEnvironment& env = config.controller.contact;
+  env.tcp_radius_m = 0.01;
+  env.planes[0] = ContactPlane{math::Vec3::UnitZ(), tcp_z - 0.008, ContactMaterial{1.0e4, 0.0}};
+  env.plane_count = 1;
+  const double expected_n = 1.0e4 * 0.002 * env.arm_stiffness_npm / (env.arm_stiffness_npm + 1.0e4);
+  SimServer server{config};
+  server.start();
+  for (const ur::StateInterface interface : {ur::StateInterface::realtime, ur::StateInterface::rtde}) {
+    ur::RobotClient client{client_config(server, interface)};
+    client.start();
+    ASSERT_TRUE(client.wait_for_state(std::chrono::seconds(10)));
+    ur::RobotState state{};
+    ASSERT_TRUE(client.latest(state));
+    EXPECT_NEAR(state.tcp_force[2], expected_n, 1e-6);
+    EXPECT_NEAR(norm3(state.tcp_force) - std::abs(state.tcp_force[2]), 0.0, 1e-9);
+    // The reported TCP is held out of the table by the deflection.
+    EXPECT_GT(state.tcp_pose[2], tcp_z);
+    client.stop();
+  }
+}
+
 }  // namespace
 }  // namespace urteleop::sim

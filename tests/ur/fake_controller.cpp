@@ -75,6 +75,7 @@ ur::RealtimeState FakeController::state_for(std::uint64_t n, ur::RealtimeLayout 
     s.qd_actual[j] = 0.01 * (jj + 1.0);
     s.tcp_pose_actual[j] = 0.1 * (jj + 1.0) + 1e-6 * k;
     s.tcp_speed_actual[j] = -0.001 * (jj + 1.0);
+    s.tcp_force[j] = 0.5 * (jj + 1.0) + 1e-3 * k;
     s.joint_modes[j] = ur::JointMode::running;
   }
   s.robot_mode = ur::RobotMode::running;
@@ -305,6 +306,8 @@ void FakeController::send_rtde_data(const ur::RealtimeState& state) {
         six(state.tcp_pose_actual);
       else if (name == "actual_TCP_speed")
         six(state.tcp_speed_actual);
+      else if (name == "actual_TCP_force")
+        six(state.tcp_force);
       else if (name == "robot_mode")
         v.integer[0] = static_cast<std::uint64_t>(static_cast<std::int64_t>(state.robot_mode));
       else if (name == "safety_mode")

@@ -57,6 +57,7 @@ void expect_state_is_packet(const RobotState& state, std::uint64_t n, RealtimeLa
   EXPECT_EQ(state.qd, sent.qd_actual);
   EXPECT_EQ(state.tcp_pose, sent.tcp_pose_actual);
   EXPECT_EQ(state.tcp_twist, sent.tcp_speed_actual);
+  EXPECT_EQ(state.tcp_force, sent.tcp_force);
   EXPECT_EQ(state.controller_time_s, sent.time_s);
   EXPECT_EQ(state.robot_mode, RobotMode::running);
 }

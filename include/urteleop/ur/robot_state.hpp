@@ -16,6 +16,7 @@ struct RobotState {
   math::JointVector qd{};             // actual joint speeds, rad/s
   math::UrPoseVector tcp_pose{};      // actual TCP pose: m and rotation vector (rad), base frame
   std::array<double, 6> tcp_twist{};  // actual TCP speed: [vx, vy, vz] m/s, [wx, wy, wz] rad/s
+  std::array<double, 6> tcp_force{};  // wrench at the TCP: [Fx, Fy, Fz] N, [Tx, Ty, Tz] N·m, base frame
   RobotMode robot_mode{RobotMode::disconnected};
   SafetyMode safety_mode{SafetyMode::normal};
   bool program_running{false};
