@@ -1,0 +1,148 @@
+// Force feedback's pure step: sources, rate limit, bounded peak, passivity (docs/FORCE.md).
+
+#include "urteleop/device/force_feedback.hpp"
+
+#include "urteleop/device/input_device.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace urteleop::device {
+
+namespace {
+
+constexpr double kPassivityLongTick = 2.0;
+constexpr double kPassivityShortTick = 0.5;
+
+math::Vec3 vec_of(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+
+bool finite_cue(const ForceCue& cue) {
+  return vec_of(cue.workspace_min_m).allFinite() && vec_of(cue.workspace_max_m).allFinite() &&
+         vec_of(cue.clamp_offset_m).allFinite() && vec_of(cue.joint_limit_push).allFinite() &&
+         vec_of(cue.tracking_error_m).allFinite() && vec_of(cue.contact_force_n).allFinite();
+}
+
+void check_non_negative(double value, const char* name) {
+  if (!(value >= 0.0) || !std::isfinite(value))
+    throw std::invalid_argument(std::string("force feedback: ") + name + " must be finite and >= 0");
+}
+
+}  // namespace
+
+void validate(const ForceFeedbackConfig& c) {
+  check_non_negative(c.workspace.gain, "workspace gain");
+  check_non_negative(c.workspace_damping_nspm, "workspace damping");
+  check_non_negative(c.clamp.gain, "clamp gain");
+  check_non_negative(c.joint_limits.gain, "joint_limits gain");
+  check_non_negative(c.tracking.gain, "tracking gain");
+  check_non_negative(c.contact.gain, "contact gain");
+  check_non_negative(c.contact_cutoff_hz, "contact cutoff");
+  check_non_negative(c.continuous_force_n, "continuous force");
+  check_non_negative(c.peak_time_s, "peak time");
+  check_non_negative(c.peak_recovery, "peak recovery");
+  check_non_negative(c.rate_limit_nps, "rate limit");
+  check_non_negative(c.stale_after_s, "stale_after");
+  if (!(c.peak_force_n >= c.continuous_force_n) || !std::isfinite(c.peak_force_n))
+    throw std::invalid_argument("force feedback: peak force must be finite and >= the continuous force");
+}
+
+math::Vec3 source_force(const ForceFeedbackConfig& config, const ForceCue& cue, const math::Vec3& position_m,
+                        const math::Vec3& velocity_mps, const math::Vec3& contact_filtered_n) {
+  math::Vec3 force = math::Vec3::Zero();
+  if (config.workspace.enabled) {
+    const math::Vec3 inside = position_m.cwiseMax(vec_of(cue.workspace_min_m)).cwiseMin(vec_of(cue.workspace_max_m));
+    const math::Vec3 beyond = position_m - inside;
+    for (int i = 0; i < 3; ++i) {
+      if (beyond[i] == 0.0) continue;
+      // A wall: spring back in, and a damper against the motion while outside.
+      force[i] += -config.workspace.gain * beyond[i] - config.workspace_damping_nspm * velocity_mps[i];
+    }
+  }
+  if (config.clamp.enabled) force -= config.clamp.gain * vec_of(cue.clamp_offset_m);
+  if (config.joint_limits.enabled) force += config.joint_limits.gain * vec_of(cue.joint_limit_push);
+  if (config.tracking.enabled) force += config.tracking.gain * vec_of(cue.tracking_error_m);
+  if (config.contact.enabled) force += config.contact.gain * contact_filtered_n;
+  return force;
+}
+
+ForceTickOutput step(const ForceFeedbackConfig& config, ForceLoopState& state, const ForceCue* cue,
+                     const ForceTickInput& input) {
+  ForceTickOutput out;
+  const double dt = input.dt_s > 0.0 && std::isfinite(input.dt_s) ? input.dt_s : 0.0;
+  const bool sample_ok = input.device_ok && input.position_m.allFinite() && input.velocity_mps.allFinite();
+  // The work the force held over the last tick did on the hand; that displacement over dt is
+  // also the velocity the passivity controller predicts the next tick with.
+  math::Vec3 moved_mps = math::Vec3::Zero();
+  if (state.has_last && sample_ok) {
+    const math::Vec3 moved = input.position_m - state.last_position_m;
+    state.energy_j += state.last_force_n.dot(moved);
+    if (dt > 0.0) moved_mps = moved / dt;
+  }
+  if (sample_ok) {
+    state.last_position_m = input.position_m;
+    state.has_last = true;
+  } else {
+    state.has_last = false;
+  }
+  if (!state.primed) {
+    state.peak_budget_s = config.peak_time_s;
+    state.primed = true;
+  }
+  const auto zero = [&](ForceZeroReason why) {
+    state.last_force_n = math::Vec3::Zero();
+    out.zero_reason = why;
+    return out;
+  };
+  if (!sample_ok) return zero(ForceZeroReason::device);
+  if (cue == nullptr) return zero(ForceZeroReason::no_cue);
+  const double age_s = static_cast<double>(input.now_ns - cue->produced_ns) * 1e-9;
+  if (!(age_s <= config.stale_after_s)) return zero(ForceZeroReason::stale_cue);
+  if (cue->fault || !finite_cue(*cue)) return zero(ForceZeroReason::fault);
+  if (!cue->engaged || !input.clutch) return zero(ForceZeroReason::not_engaged);
+
+  // Contact force: first-order low-pass over the measured dt.
+  const double blend =
+      config.contact_cutoff_hz > 0.0 ? 1.0 - std::exp(-2.0 * math::kPi * config.contact_cutoff_hz * dt) : 1.0;
+  state.contact_filtered_n += blend * (vec_of(cue->contact_force_n) - state.contact_filtered_n);
+
+  out.wanted_n = source_force(config, *cue, input.position_m, input.velocity_mps, state.contact_filtered_n);
+  if (!out.wanted_n.allFinite()) return zero(ForceZeroReason::fault);
+
+  // Saturation: the peak only while the budget lasts, else the continuous force; then the rate
+  // limit from the last force written (so a spent budget ramps down to the continuous force).
+  const double limit = state.peak_budget_s > 0.0 ? config.peak_force_n : config.continuous_force_n;
+  math::Vec3 force = saturate_force(out.wanted_n, limit);
+  const math::Vec3 change = force - state.last_force_n;
+  const double max_change = config.rate_limit_nps * dt;
+  if (change.norm() > max_change) force = state.last_force_n + change * (max_change / change.norm());
+  if (force.norm() > config.continuous_force_n) {
+    state.peak_budget_s = std::max(0.0, state.peak_budget_s - dt);
+  } else {
+    state.peak_budget_s = std::min(config.peak_time_s, state.peak_budget_s + config.peak_recovery * dt);
+  }
+
+  // Passivity: never let the energy given to the hand become positive.
+  if (config.passivity) {
+    // The next tick's length is not known (the servo rate jitters by 2x): the prediction counts
+    // positive work over twice this tick's dt and negative work over half of it.
+    const double speed2 = moved_mps.squaredNorm();
+    const double power = force.dot(moved_mps);
+    const double horizon = power > 0.0 ? kPassivityLongTick * dt : kPassivityShortTick * dt;
+    const double predicted = state.energy_j + power * horizon;
+    if (predicted > 0.0 && speed2 > 0.0 && dt > 0.0) {
+      // The damper that brings the prediction (over the long horizon) back to zero.
+      out.passivity_damping_nspm = predicted / (speed2 * kPassivityLongTick * dt);
+      force -= out.passivity_damping_nspm * moved_mps;
+      force = saturate_force(force, config.peak_force_n);
+    } else if (predicted > 0.0) {
+      force = math::Vec3::Zero();  // at rest nothing flows; keep nothing stored
+    }
+  }
+  state.last_force_n = force;
+  out.force_n = force;
+  return out;
+}
+
+}  // namespace urteleop::device
