@@ -145,4 +145,37 @@ ForceTickOutput step(const ForceFeedbackConfig& config, ForceLoopState& state, c
   return out;
 }
 
+ForceLoop::ForceLoop(const ForceFeedbackConfig& config, std::uint32_t clutch_mask)
+    : config_(config), clutch_mask_(clutch_mask) {
+  validate(config_);
+}
+
+math::Vec3 ForceLoop::tick(const DeviceSample& sample, std::int64_t now_ns, double dt_s) noexcept {
+  ForceTickInput in;
+  in.position_m = sample.pose.position_m;
+  in.velocity_mps = sample.twist.linear_mps;
+  in.dt_s = dt_s;
+  in.now_ns = now_ns;
+  in.device_ok = sample.valid && !shut_down_.load(std::memory_order_acquire);
+  in.clutch = clutch_mask_ == 0 || (sample.buttons & clutch_mask_) != 0;
+  ForceCue cue{};
+  const bool has_cue = cue_.read(cue) != 0;
+  const ForceTickOutput out = step(config_, state_, has_cue ? &cue : nullptr, in);
+  ForceLoopReport r;
+  r.force_n = {out.force_n.x(), out.force_n.y(), out.force_n.z()};
+  r.wanted_n = {out.wanted_n.x(), out.wanted_n.y(), out.wanted_n.z()};
+  r.energy_j = state_.energy_j;
+  r.passivity_damping_nspm = out.passivity_damping_nspm;
+  r.zero_reason = out.zero_reason;
+  r.ticks = ++ticks_;
+  report_.publish(r);
+  return out.force_n;
+}
+
+ForceLoopReport ForceLoop::report() const noexcept {
+  ForceLoopReport r;
+  report_.read(r);
+  return r;
+}
+
 }  // namespace urteleop::device

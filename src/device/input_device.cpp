@@ -1,5 +1,7 @@
 #include "urteleop/device/input_device.hpp"
 
+#include "urteleop/device/force_feedback.hpp"
+
 #include <cmath>
 
 namespace urteleop::device {
@@ -57,6 +59,18 @@ math::Vec3 InputDevice::commanded_force_N() const noexcept {
   std::array<double, 3> force{};
   if (force_.read(force) == 0) return math::Vec3::Zero();
   return {force[0], force[1], force[2]};
+}
+
+bool InputDevice::set_force_loop(ForceLoop* loop) noexcept {
+  if (loop != nullptr && !caps_.force_output) return false;
+  force_loop_.store(loop, std::memory_order_release);
+  return true;
+}
+
+math::Vec3 InputDevice::servo_force(const DeviceSample& sample, std::int64_t now_ns, double dt_s) noexcept {
+  ForceLoop* loop = force_loop_.load(std::memory_order_acquire);
+  const math::Vec3 force = loop != nullptr ? loop->tick(sample, now_ns, dt_s) : commanded_force_N();
+  return saturate_force(force, caps_.max_force_N);
 }
 
 }  // namespace urteleop::device

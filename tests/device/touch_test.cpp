@@ -3,11 +3,14 @@
 #include "device/openhaptics/touch_device.hpp"
 #include "hd_standin/standin_control.hpp"
 
+#include "urteleop/device/force_feedback.hpp"
+
 #include "urteleop/math/lie.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -216,6 +219,124 @@ TEST_F(Touch, NonFiniteForceIsRefused) {
   EXPECT_EQ(device.commanded_force_N(), math::Vec3::Zero());
   EXPECT_TRUE(device.set_force(math::Vec3(10.0, 0.0, 0.0)));
   EXPECT_NEAR(device.commanded_force_N().x(), device.caps().max_force_N, 1e-15);
+}
+
+/// Publishes a cue every 8 ms (as a 125 Hz control cycle does) until told to stop.
+class TouchCuePublisher {
+ public:
+  TouchCuePublisher(ForceLoop& loop, double wall_x_m) : loop_(loop), wall_x_m_(wall_x_m) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~TouchCuePublisher() { stop(); }
+  void set_fault(bool fault) { fault_.store(fault); }
+  void stop() {
+    running_.store(false);
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  void run() {
+    while (running_.load()) {
+      ForceCue cue;
+      cue.engaged = true;
+      cue.fault = fault_.load();
+      cue.produced_ns = steady_now_ns();
+      cue.workspace_max_m = {wall_x_m_, 1.0, 1.0};
+      cue.workspace_min_m = {-1.0, -1.0, -1.0};
+      loop_.publish_cue(cue);
+      std::this_thread::sleep_for(std::chrono::milliseconds(8));
+    }
+  }
+  ForceLoop& loop_;
+  double wall_x_m_;
+  std::atomic<bool> running_{true};
+  std::atomic<bool> fault_{false};
+  std::thread thread_;
+};
+
+/// The frames' forces from scheduler time `from_s` on.
+std::vector<hd_standin::ForceRecord> touch_forces_after(double from_s) {
+  std::vector<hd_standin::ForceRecord> out;
+  for (const auto& f : hd_standin::forces())
+    if (f.t_s >= from_s) out.push_back(f);
+  return out;
+}
+
+// The operator moves along +x through a virtual wall at x = 20 mm. Every servo tick writes the
+// loop's force to HD_CURRENT_FORCE: zero inside, pushing back along -x (device frame, N) beyond
+// the wall, never above the peak nor above the continuous force once the peak budget is spent;
+// zero within a tick or two of a fault and once the cues stop (stale).
+TEST_F(Touch, TheForceLoopRunsOnTheServoTickWithinTheLimitsAndZeroOnFault) {
+  const auto op = shared_operator("line,duration=2,clutch=always");  // 0.27 m along +x in 2 s
+  hd_standin::drive_with(op);
+  TouchOptions options;
+  options.force_ramp_s = 0.0;
+  TouchDevice device(options);
+  ForceFeedbackConfig config;
+  config.stale_after_s = 0.05;
+  ForceLoop loop(config);
+  ASSERT_TRUE(device.set_force_loop(&loop));
+  TouchCuePublisher cues(loop, 0.02);
+  device.start();
+  // Until the hand is 40 mm beyond the wall (about 1.2 s), then a fault, then silence.
+  const auto begin = std::chrono::steady_clock::now();
+  const auto since = [&] { return std::chrono::steady_clock::now() - begin; };
+  while (since() < std::chrono::milliseconds(1200)) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  const double fault_at_s = hd_standin::frames().back().t_s;
+  cues.set_fault(true);
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  cues.set_fault(false);
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  const double silence_at_s = hd_standin::frames().back().t_s;
+  cues.stop();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  device.stop();
+
+  const std::vector<hd_standin::ForceRecord> all = touch_forces_after(0.0);
+  ASSERT_GT(all.size(), 800U);
+  const ForceFeedbackConfig& c = loop.config();
+  const double ramp_s = (c.peak_force_n - c.continuous_force_n) / c.rate_limit_nps;
+  std::size_t pushing = 0;
+  double above_continuous_s = 0.0;
+  double previous_t = 0.0;
+  for (const auto& f : all) {
+    const math::Vec3 force(f.force_N[0], f.force_N[1], f.force_N[2]);
+    const double x = op->profile().at(f.t_s).pose.position_m.x();
+    ASSERT_LE(force.norm(), c.peak_force_n + 1e-12) << "t " << f.t_s;
+    EXPECT_EQ(force.y(), 0.0);
+    EXPECT_EQ(force.z(), 0.0);
+    if (f.t_s < fault_at_s) {
+      if (x < 0.0195) {
+        EXPECT_EQ(force.x(), 0.0) << "inside the box at t " << f.t_s;
+      }
+      EXPECT_LE(force.x(), 0.0) << "never pulls out of the box";
+      if (force.x() < -0.1) ++pushing;
+      above_continuous_s =
+          force.norm() > c.continuous_force_n + 1e-12 ? above_continuous_s + (f.t_s - previous_t) : 0.0;
+      EXPECT_LE(above_continuous_s, c.peak_time_s + ramp_s + 0.01);
+    }
+    previous_t = f.t_s;
+  }
+  EXPECT_GT(pushing, 200U) << "the wall was felt";
+  // Zero at once on a fault: from the first tick after the cue carried it (published every
+  // 8 ms; 50 ms allowed on a loaded machine), until it was cleared.
+  for (const auto& f : touch_forces_after(fault_at_s + 0.05)) {
+    if (f.t_s > fault_at_s + 0.14) break;
+    EXPECT_EQ(f.force_N[0], 0.0) << "t " << f.t_s;
+  }
+  // Back after the fault (the hand is still beyond the wall), then zero once the cues go stale.
+  const auto after_fault = touch_forces_after(fault_at_s + 0.2);
+  ASSERT_FALSE(after_fault.empty());
+  EXPECT_LT(after_fault.front().force_N[0], -0.1);
+  for (const auto& f : touch_forces_after(silence_at_s + c.stale_after_s + 0.05)) EXPECT_EQ(f.force_N[0], 0.0);
+  EXPECT_GT(loop.report().ticks, 800U);
+}
+
+TEST_F(Touch, ADeviceWithoutForceOutputRefusesAForceLoop) {
+  ForceLoop loop(ForceFeedbackConfig{});
+  const std::unique_ptr<InputDevice> device = make_device(parse_device_spec("scripted:line"));
+  EXPECT_FALSE(device->caps().force_output);
+  EXPECT_FALSE(device->set_force_loop(&loop));
 }
 
 }  // namespace

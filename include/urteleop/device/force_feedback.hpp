@@ -8,8 +8,10 @@
 // here allocates, blocks or reads a clock.
 
 #include "urteleop/math/types.hpp"
+#include "urteleop/runtime/latest_box.hpp"
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 
 namespace urteleop::device {
@@ -105,5 +107,45 @@ struct ForceLoopState {
 /// exactly the excess (the Hannaford–Ryu time-domain passivity controller).
 ForceTickOutput step(const ForceFeedbackConfig& config, ForceLoopState& state, const ForceCue* cue,
                      const ForceTickInput& input);
+
+struct DeviceSample;
+
+/// What the latest tick did, for status lines, telemetry and tests (flat: it goes through a box).
+struct ForceLoopReport {
+  std::array<double, 3> force_n{};
+  std::array<double, 3> wanted_n{};
+  double energy_j{0.0};
+  double passivity_damping_nspm{0.0};
+  ForceZeroReason zero_reason{ForceZeroReason::no_cue};
+  std::uint64_t ticks{0};
+};
+
+/// The force loop between the control cycle and a device's own loop: the cycle publishes cues
+/// (any thread, one writer), the device's producing thread calls tick() once per sample (one
+/// thread). Nothing blocks; nothing allocates after construction.
+class ForceLoop {
+ public:
+  explicit ForceLoop(const ForceFeedbackConfig& config, std::uint32_t clutch_mask = 1U);
+  const ForceFeedbackConfig& config() const { return config_; }
+
+  /// The control cycle's side.
+  void publish_cue(const ForceCue& cue) noexcept { cue_.publish(cue); }
+  /// From now on every tick gives zero (exit); irreversible.
+  void shut_down() noexcept { shut_down_.store(true, std::memory_order_release); }
+
+  /// The device's side: the force (device frame, N) to write for this sample.
+  math::Vec3 tick(const DeviceSample& sample, std::int64_t now_ns, double dt_s) noexcept;
+  /// The latest tick's report (any thread).
+  ForceLoopReport report() const noexcept;
+
+ private:
+  ForceFeedbackConfig config_;
+  std::uint32_t clutch_mask_;
+  runtime::LatestBox<ForceCue> cue_;
+  runtime::LatestBox<ForceLoopReport> report_;
+  std::atomic<bool> shut_down_{false};
+  ForceLoopState state_{};  // the device thread's
+  std::uint64_t ticks_{0};
+};
 
 }  // namespace urteleop::device

@@ -8,6 +8,7 @@
 #include "urteleop/runtime/latest_box.hpp"
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <string>
 
@@ -68,6 +69,8 @@ using runtime::steady_now_ns;
 /// Scales `force_N` down to magnitude `max_N` (direction kept). A non-finite force gives zero.
 math::Vec3 saturate_force(const math::Vec3& force_N, double max_N) noexcept;
 
+class ForceLoop;
+
 class InputDevice {
  public:
   InputDevice() = default;
@@ -96,6 +99,11 @@ class InputDevice {
   bool set_force(const math::Vec3& force_N) noexcept;
   /// The force last commanded after saturation (zero until set_force was called).
   math::Vec3 commanded_force_N() const noexcept;
+  /// Hands force to a loop computed at the device's own rate (docs/FORCE.md): from then on the
+  /// device's producing thread asks `loop` for the force of each sample instead of using
+  /// set_force's. nullptr: back to set_force. The loop must outlive its use. Returns false (and
+  /// installs nothing) on a device without force output.
+  bool set_force_loop(ForceLoop* loop) noexcept;
 
  protected:
   /// Filled in by the backend at construction (limits read from an SDK: in start()); fixed
@@ -105,6 +113,9 @@ class InputDevice {
   /// Called by the producing thread only: stamps produced_ns (sequence is the box's count)
   /// and hands the sample over.
   void publish(const DeviceSample& sample) noexcept;
+  /// The producing thread's force for `sample` (force loop installed) or set_force's, saturated
+  /// at caps().max_force_N.
+  math::Vec3 servo_force(const DeviceSample& sample, std::int64_t now_ns, double dt_s) noexcept;
 
  private:
   // Eigen types are not trivially copyable: the box holds a flat copy.
@@ -120,6 +131,7 @@ class InputDevice {
   };
   runtime::LatestBox<Packed> samples_;
   runtime::LatestBox<std::array<double, 3>> force_;
+  std::atomic<ForceLoop*> force_loop_{nullptr};
 };
 
 }  // namespace urteleop::device

@@ -123,6 +123,16 @@ class Mapping {
   MappingOutput step(const device::DeviceSample& sample, device::DeviceKind kind, const Pose& robot_tcp,
                      const math::JointVector& robot_q, double dt_s);
 
+  // What force feedback reads (docs/FORCE.md): the engage anchors, the box in effect, the
+  // wanted (unlimited) and the limited target of the last step.
+  bool engaged() const { return engaged_; }
+  const Pose& device_anchor() const { return device_anchor_; }
+  const Pose& robot_anchor() const { return robot_anchor_; }
+  const Vec3& box_min() const { return box_min_; }
+  const Vec3& box_max() const { return box_max_; }
+  const Pose& wanted_target() const { return wanted_previous_; }
+  const Pose& limited_target() const { return target_; }
+
  private:
   MappingOutput hold(MappingOutput out, std::uint32_t flag) const;
   void widen_workspace_to(const Vec3& position_m);

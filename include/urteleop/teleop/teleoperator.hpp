@@ -63,6 +63,9 @@ class Teleoperator {
   SupervisorState state() const { return supervisor_.state(); }
   const Controller& controller() const { return *controller_; }
   const Supervisor& supervisor() const { return supervisor_; }
+  /// The mapping and the robot state of the last cycle (force feedback reads them).
+  const Mapping& mapping() const { return mapping_; }
+  const ur::RobotState& robot_state() const { return robot_; }
 
   /// One control cycle at time `now_s` (seconds on the run's clock) with this period's device
   /// reading.

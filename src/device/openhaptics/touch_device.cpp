@@ -80,11 +80,34 @@ struct TouchDevice::Impl {
     const std::int64_t now_ns = steady_now_ns();
     const double since_start_s = static_cast<double>(now_ns - start_ns) * 1e-9;
     if (!primed) first_tick_ns = now_ns;
+
+    // The sample first, so that a force loop computes this tick's force from this tick's pose.
+    DeviceSample sample;
+    sample.time_s = since_start_s;
+    math::HdTransform m{};
+    for (std::size_t i = 0; i < m.size(); ++i) m[i] = transform[i];
+    sample.pose = math::pose_from_hd_transform(m);
+    const double dt_s = primed ? static_cast<double>(now_ns - previous_ns) * 1e-9 : 0.0;
+    if (primed && dt_s > 0.0) {
+      // Measured dt: the servo loop's real rate jitters.
+      const math::Twist raw = math::twist_between(previous_pose, sample.pose, dt_s);
+      math::Vec3 linear = raw.linear_mps;
+      if (options.sdk_velocity) {
+        linear = math::Vec3(velocity_mmps[0], velocity_mmps[1], velocity_mmps[2]) * kMillimetre;
+      }
+      sample.twist.linear_mps = linear_filter.step(linear, dt_s);
+      sample.twist.angular_radps = angular_filter.step(raw.angular_radps, dt_s);
+    }
+    if ((buttons & HD_DEVICE_BUTTON_1) != 0) sample.buttons |= kButton1;
+    if ((buttons & HD_DEVICE_BUTTON_2) != 0) sample.buttons |= kButton2;
+    sample.joints_rad = {joints[0], joints[1], joints[2], gimbal[0], gimbal[1], gimbal[2]};
+    sample.valid = true;
+
     // Ramp the force in from the first servo tick, so that enabling output under a standing
     // command does not kick.
     const double output_s = static_cast<double>(now_ns - first_tick_ns) * 1e-9;
     const double ramp = options.force_ramp_s > 0.0 ? min_jerk(output_s / options.force_ramp_s) : 1.0;
-    const math::Vec3 force = saturate_force(owner.commanded_force_N() * ramp, owner.caps_.max_force_N);
+    const math::Vec3 force = owner.servo_force(sample, now_ns, dt_s) * ramp;
     const std::array<HDdouble, 3> force_out{force.x(), force.y(), force.z()};
     hdSetDoublev(HD_CURRENT_FORCE, force_out.data());
     hdEndFrame(device);
@@ -96,30 +119,9 @@ struct TouchDevice::Impl {
       return HD_CALLBACK_DONE;  // the loop is dead: readers see the sample go stale
     }
     written_force.publish(force_out);
-
-    DeviceSample sample;
-    sample.time_s = since_start_s;
-    math::HdTransform m{};
-    for (std::size_t i = 0; i < m.size(); ++i) m[i] = transform[i];
-    sample.pose = math::pose_from_hd_transform(m);
-    const double dt_s = static_cast<double>(now_ns - previous_ns) * 1e-9;
-    if (primed && dt_s > 0.0) {
-      // Measured dt: the servo loop's real rate jitters.
-      const math::Twist raw = math::twist_between(previous_pose, sample.pose, dt_s);
-      math::Vec3 linear = raw.linear_mps;
-      if (options.sdk_velocity) {
-        linear = math::Vec3(velocity_mmps[0], velocity_mmps[1], velocity_mmps[2]) * kMillimetre;
-      }
-      sample.twist.linear_mps = linear_filter.step(linear, dt_s);
-      sample.twist.angular_radps = angular_filter.step(raw.angular_radps, dt_s);
-    }
     primed = true;
     previous_pose = sample.pose;
     previous_ns = now_ns;
-    if ((buttons & HD_DEVICE_BUTTON_1) != 0) sample.buttons |= kButton1;
-    if ((buttons & HD_DEVICE_BUTTON_2) != 0) sample.buttons |= kButton2;
-    sample.joints_rad = {joints[0], joints[1], joints[2], gimbal[0], gimbal[1], gimbal[2]};
-    sample.valid = true;
     owner.publish(sample);
     return HD_CALLBACK_CONTINUE;
   }
