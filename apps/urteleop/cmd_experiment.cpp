@@ -1,9 +1,11 @@
 // urteleop experiment paper: the paper's Fig. 3, Table 2 and Fig. 5 and the controller
-// comparison, in virtual time, written as a report with plots and data (docs/EXPERIMENTS.md).
+// comparison, in virtual time, written as a report with plots and data (docs/EXPERIMENTS.md);
+// urteleop experiment force: force feedback against a simulated wall (docs/FORCE.md).
 
 #include "args.hpp"
 #include "command.hpp"
 
+#include "urteleop/experiments/force.hpp"
 #include "urteleop/experiments/paper.hpp"
 #include "urteleop/experiments/report.hpp"
 
@@ -134,6 +136,64 @@ std::string human_summary(const experiments::PaperResults& r, const experiments:
   return s;
 }
 
+nlohmann::json force_json(const std::vector<experiments::ForceRunResult>& runs, const experiments::ReportOutput& out) {
+  nlohmann::json j;
+  for (const auto& r : runs) {
+    j["runs"].push_back({{"feedback", r.feedback},
+                         {"peak_contact_force_n", r.peak_contact_force_n},
+                         {"penetration_mm", r.penetration_mm},
+                         {"peak_device_force_n", r.peak_device_force_n},
+                         {"rms_device_force_n", r.rms_device_force_n},
+                         {"device_energy_j", r.device_energy_j},
+                         {"max_device_energy_j", r.max_device_energy_j},
+                         {"protective_stops", r.protective_stops},
+                         {"oscillation_mm", r.oscillation_mm}});
+  }
+  for (const auto& file : out.files) j["files"].push_back(file.string());
+  j["warnings"] = out.warnings;
+  return j;
+}
+
+/// `experiment force`: the wall push with feedback off, each source, then all (docs/FORCE.md).
+CLI::App* add_force_experiment(CLI::App& experiment, ExperimentOptions& o) {
+  CLI::App* force = experiment.add_subcommand(
+      "force", "force feedback against a simulated wall: off, each source, all; report.md, PNG plots, CSV data");
+  force->add_option("--out", o.out, "directory for report.md, the plots and the data (created if missing)")->required();
+  force->add_option("--series", o.series, "controller: cb3 (8 ms cycle, default) or e (2 ms)")
+      ->check(CLI::IsMember({"cb3", "e"}));
+  force->add_flag("--json", o.json, "print {\"runs\": [...], \"files\", \"warnings\"} as JSON on standard output");
+  force->add_flag("--no-plots", o.no_plots, "write the gnuplot scripts but do not run gnuplot");
+  return force;
+}
+
+int run_force_command(const ExperimentOptions& o) {
+  experiments::ForceRunConfig base;
+  if (o.series == "e") {
+    base.series = ur::ControllerSeries::e_series;
+    base.control_period_s = 0.002;
+  }
+  const std::vector<experiments::ForceRunResult> runs = experiments::run_force_experiment(base);
+  experiments::ReportOptions report;
+  report.plots = !o.no_plots;
+  report.command_line = "urteleop experiment force --out " + o.out;
+  if (!o.series.empty()) report.command_line += " --series " + o.series;
+  const experiments::ReportOutput out = experiments::write_force_report(runs, base, o.out, report);
+  if (o.json) {
+    std::printf("%s\n", force_json(runs, out).dump(2).c_str());
+    return exit_ok;
+  }
+  std::printf("%zu runs; report: %s\n", runs.size(), out.files.front().c_str());
+  for (const auto& r : runs) {
+    std::printf(
+        "  %-12s contact %6.1f N, penetration %5.2f mm, device peak %.3f N, energy %+.2e J, %llu protective "
+        "stop(s)\n",
+        r.feedback.c_str(), r.peak_contact_force_n, r.penetration_mm, r.peak_device_force_n, r.device_energy_j,
+        static_cast<unsigned long long>(r.protective_stops));
+  }
+  for (const auto& w : out.warnings) std::printf("warning: %s\n", w.c_str());
+  return exit_ok;
+}
+
 Runner setup_experiment(CLI::App& top) {
   auto o = std::make_shared<ExperimentOptions>();
   CLI::App* experiment = top.add_subcommand("experiment", "reproducible experiments in virtual time");
@@ -154,7 +214,9 @@ Runner setup_experiment(CLI::App& top) {
   paper->add_flag("--json", o->json, "print the tables as JSON on standard output");
   paper->add_flag("--no-plots", o->no_plots, "write the gnuplot scripts but do not run gnuplot");
   paper->add_flag("--quiet", o->quiet, "no progress bar");
-  return [o]() {
+  CLI::App* force = add_force_experiment(*experiment, *o);
+  return [o, force]() -> int {
+    if (force->parsed()) return run_force_command(*o);
     experiments::PaperOptions options;
     const auto model = kinematics::parse_model(o->model);
     if (!model)

@@ -73,7 +73,9 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   report.controller = std::string(teleop::to_string(config.teleop.controller));
   report.device = config.device;
 
-  // The device first: a bad spec is the user's to fix (exit 2), before anything starts.
+  // The device first: a bad spec is the user's to fix (exit 2), before anything starts. The
+  // force loop is declared before it, so the device (and its thread) goes first.
+  std::unique_ptr<device::ForceLoop> force_loop;
   std::unique_ptr<device::InputDevice> device;
   try {
     device = device::make_device(config.device);
@@ -140,6 +142,12 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   rc.log_path = config.log_path;
   rc.fifo_priority = config.fifo_priority;
   rc.robot_timeout_s = config.robot.state_timeout_s;
+  if (config.force_feedback && device->caps().force_output) {
+    force_loop = std::make_unique<device::ForceLoop>(config.force, config.teleop.mapping.clutch_buttons);
+    if (device->set_force_loop(force_loop.get())) rc.force_loop = force_loop.get();
+  } else if (config.force_feedback && !output.quiet) {
+    std::fprintf(stderr, "force feedback: %s has no force output; running without it\n", config.device.c_str());
+  }
 
   const bool live = output.live_status && !output.quiet && ::isatty(STDERR_FILENO) != 0;
   if (!output.quiet) {

@@ -20,14 +20,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
+/// The report's own printf: short lines (at most 511 characters).
 std::string format(const char* pattern, ...) __attribute__((format(printf, 1, 2)));
 std::string format(const char* pattern, ...) {
-  char buffer[512];
   va_list args;
   va_start(args, pattern);
-  const int n = std::vsnprintf(buffer, sizeof buffer, pattern, args);
+  std::string text = report_vformat(pattern, args);
   va_end(args);
-  return std::string(buffer, static_cast<std::size_t>(std::clamp(n, 0, static_cast<int>(sizeof buffer) - 1)));
+  return text;
 }
 
 std::string series_name(sim::ControllerSeries series) { return std::string(ur::profile_of(series).name); }
@@ -39,14 +39,6 @@ std::string model_name(kinematics::ModelId id) {
 }
 
 std::string controller_name(teleop::ControllerKind kind) { return std::string(teleop::to_string(kind)); }
-
-void write_file(const fs::path& path, const std::string& text, ReportOutput& out) {
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  file << text;
-  file.close();
-  if (!file) throw std::runtime_error("cannot write " + path.string());
-  out.files.push_back(path);
-}
 
 const TeleopRun& comparison_run(const PaperResults& r, const std::string& motion, teleop::ControllerKind kind) {
   for (const TeleopRun& run : r.comparison) {
@@ -130,15 +122,8 @@ std::string final_error_csv(const PaperResults& r) {
 
 // ---- gnuplot -----------------------------------------------------------------------------------
 
-std::string plot_header(const std::string& png, int width, int height) {
-  return format(
-      "set terminal pngcairo size %d,%d font 'sans,10'\nset output '%s'\nset datafile separator ','\n"
-      "set grid\n",
-      width, height, png.c_str());
-}
-
 std::string fig3_gp(const PaperResults& r) {
-  std::string gp = plot_header("fig3.png", 1000, 560);
+  std::string gp = gnuplot_header("fig3.png", 1000, 560);
   gp += format("set title \"Fig. 3: joint %d following a sine (%.2f rad, %.2f Hz), streamed at %g Hz — %s %s\"\n",
                r.sine.joint + 1, r.sine.amplitude_rad, r.sine.frequency_hz, r.sine.stream_rate_hz,
                model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
@@ -154,7 +139,7 @@ std::string fig3_gp(const PaperResults& r) {
 }
 
 std::string table2_gp(const PaperResults& r) {
-  std::string gp = plot_header("table2.png", 900, 500);
+  std::string gp = gnuplot_header("table2.png", 900, 500);
   gp += format("set title \"Table 2: speedl-only drift at %g Hz — the paper's UR10 and the simulated %s %s\"\n",
                r.options.paper_rate_hz, model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
   gp +=
@@ -166,7 +151,7 @@ std::string table2_gp(const PaperResults& r) {
 }
 
 std::string fig5_gp(const PaperResults& r) {
-  std::string gp = plot_header("fig5.png", 1000, 720);
+  std::string gp = gnuplot_header("fig5.png", 1000, 720);
   gp += format(
       "set multiplot layout 2,1 title \"Fig. 5: TCP speed under the paper's loop (speedl at %g Hz, movel "
       "every %d cycles), random motion — %s %s\"\n",
@@ -185,7 +170,7 @@ std::string fig5_gp(const PaperResults& r) {
 }
 
 std::string comparison_gp(const PaperResults& r) {
-  std::string gp = plot_header("comparison.png", 1000, 540);
+  std::string gp = gnuplot_header("comparison.png", 1000, 540);
   gp += format("set title \"Final tracking error by controller (%g Hz, simulated %s %s; log scale)\"\n",
                r.controller_rate_hz, model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
   gp +=
@@ -285,6 +270,46 @@ int run_gnuplot(const fs::path& dir, const std::string& script, const std::strin
 }
 
 }  // namespace
+
+std::string report_vformat(const char* pattern, va_list args) {
+  char buffer[512];
+  const int n = std::vsnprintf(buffer, sizeof buffer, pattern, args);
+  return std::string(buffer, static_cast<std::size_t>(std::clamp(n, 0, static_cast<int>(sizeof buffer) - 1)));
+}
+
+void write_report_file(const fs::path& path, const std::string& text, ReportOutput& out) {
+  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+  file << text;
+  file.close();
+  if (!file) throw std::runtime_error("cannot write " + path.string());
+  out.files.push_back(path);
+}
+
+std::string gnuplot_header(const std::string& png, int width, int height) {
+  return format(
+      "set terminal pngcairo size %d,%d font 'sans,10'\nset output '%s'\nset datafile separator ','\n"
+      "set grid\n",
+      width, height, png.c_str());
+}
+
+void draw_plots(const fs::path& dir, const std::vector<std::string>& names, ReportOutput& out) {
+  std::error_code ec;
+  for (const std::string& name : names) {
+    const std::string gp = name + ".gp";
+    const int status = run_gnuplot(dir, gp, gp + ".log");
+    if (status == kGnuplotMissing) {
+      out.warnings.push_back("gnuplot is not installed: plots not drawn (the .gp scripts are in " + dir.string() +
+                             "; scripts/setup installs gnuplot)");
+      return;
+    }
+    if (status != 0) {
+      out.warnings.push_back("gnuplot failed on " + gp + " (see " + (dir / (gp + ".log")).string() + ")");
+      continue;
+    }
+    fs::remove(dir / (gp + ".log"), ec);
+    out.files.push_back(dir / (name + ".png"));
+  }
+}
 
 PaperVerdict feedback_verdict(const PaperResults& r) {
   PaperVerdict verdict;
@@ -423,31 +448,19 @@ ReportOutput write_paper_report(const PaperResults& r, const fs::path& dir, cons
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
   ReportOutput out;
-  write_file(dir / "report.md", report_markdown(r, options), out);
-  write_file(dir / "fig3.csv", fig3_csv(r), out);
-  write_file(dir / "table2.csv", table2_csv(r), out);
-  write_file(dir / "fig5.csv", fig5_csv(r), out);
-  write_file(dir / "comparison.csv", comparison_csv(r), out);
-  write_file(dir / "final_error.csv", final_error_csv(r), out);
+  write_report_file(dir / "report.md", report_markdown(r, options), out);
+  write_report_file(dir / "fig3.csv", fig3_csv(r), out);
+  write_report_file(dir / "table2.csv", table2_csv(r), out);
+  write_report_file(dir / "fig5.csv", fig5_csv(r), out);
+  write_report_file(dir / "comparison.csv", comparison_csv(r), out);
+  write_report_file(dir / "final_error.csv", final_error_csv(r), out);
   const std::pair<const char*, std::string> plots[] = {
       {"fig3", fig3_gp(r)}, {"table2", table2_gp(r)}, {"fig5", fig5_gp(r)}, {"comparison", comparison_gp(r)}};
-  for (const auto& [name, script] : plots) write_file(dir / (std::string(name) + ".gp"), script, out);
+  for (const auto& [name, script] : plots) write_report_file(dir / (std::string(name) + ".gp"), script, out);
   if (!options.plots) return out;
-  for (const auto& [name, script] : plots) {
-    const std::string gp = std::string(name) + ".gp";
-    const int status = run_gnuplot(dir, gp, gp + ".log");
-    if (status == kGnuplotMissing) {
-      out.warnings.push_back("gnuplot is not installed: plots not drawn (the .gp scripts are in " + dir.string() +
-                             "; scripts/setup installs gnuplot)");
-      return out;
-    }
-    if (status != 0) {
-      out.warnings.push_back("gnuplot failed on " + gp + " (see " + (dir / (gp + ".log")).string() + ")");
-      continue;
-    }
-    fs::remove(dir / (gp + ".log"), ec);
-    out.files.push_back(dir / (std::string(name) + ".png"));
-  }
+  std::vector<std::string> names;
+  for (const auto& plot : plots) names.emplace_back(plot.first);
+  draw_plots(dir, names, out);
   return out;
 }
 

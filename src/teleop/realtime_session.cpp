@@ -1,5 +1,7 @@
 #include "urteleop/teleop/realtime_session.hpp"
 
+#include "urteleop/teleop/force_cue.hpp"
+
 #include "urteleop/runtime/clock.hpp"
 #include "urteleop/runtime/cyclic_thread.hpp"
 #include "urteleop/telemetry/csv_log.hpp"
@@ -79,6 +81,8 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     input.status = device.read(input.sample, info.now_ns);
     CycleResult result = teleop.cycle(runtime::ns_to_s(info.now_ns - start_ns), input);
     const std::int64_t done_ns = runtime::steady_now_ns();
+    if (config.force_loop != nullptr)
+      config.force_loop->publish_cue(make_force_cue(teleop, result, kinematics, done_ns));
     // Only whole lines count (a queued remainder leaves later), and only fresh samples: a stale
     // one's stopl was caused by the silence, not by the sample.
     if (result.sent && result.send_status == ur::SendStatus::sent && input.status == device::ReadStatus::fresh) {
@@ -130,7 +134,8 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     }
   }
   thread.stop();
-  if (!finished.load(std::memory_order_acquire)) teleop.stop();  // the loop ended some other way
+  if (config.force_loop != nullptr) config.force_loop->shut_down();  // zero force from the next tick
+  if (!finished.load(std::memory_order_acquire)) teleop.stop();      // the loop ended some other way
 
   RealtimeSessionResult result;
   statistics.set_missed_deadlines(thread.missed_deadlines(), thread.overruns());

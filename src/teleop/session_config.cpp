@@ -200,6 +200,42 @@ void read_device(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   }
 }
 
+/// `force_feedback:` (docs/CONFIG.md): on/off, each source's gain or off, the limits.
+void read_force_feedback(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
+  r.expect_keys(n, "force_feedback",
+                {"enabled", "workspace", "workspace_damping", "clamp", "joint_limits", "tracking", "contact",
+                 "contact_cutoff", "continuous_force", "peak_force", "peak_time", "rate_limit", "passivity"});
+  device::ForceFeedbackConfig& f = c.force;
+  if (n["enabled"]) c.force_feedback = r.boolean(n["enabled"], "force_feedback.enabled");
+  const auto source = [&](const char* key, device::ForceSource& s) {
+    const YAML::Node v = n[key];
+    if (!v) return;
+    const std::string name = std::string("force_feedback.") + key;
+    if (v.IsScalar() && v.Scalar() == "off") {
+      s.enabled = false;
+      return;
+    }
+    s = {true, r.non_negative(v, name)};
+  };
+  source("workspace", f.workspace);
+  source("clamp", f.clamp);
+  source("joint_limits", f.joint_limits);
+  source("tracking", f.tracking);
+  source("contact", f.contact);
+  const auto value = [&](const char* key, double& out) {
+    if (n[key]) out = r.non_negative(n[key], std::string("force_feedback.") + key);
+  };
+  value("workspace_damping", f.workspace_damping_nspm);
+  value("contact_cutoff", f.contact_cutoff_hz);
+  value("continuous_force", f.continuous_force_n);
+  value("peak_force", f.peak_force_n);
+  value("peak_time", f.peak_time_s);
+  value("rate_limit", f.rate_limit_nps);
+  if (n["passivity"]) f.passivity = r.boolean(n["passivity"], "force_feedback.passivity");
+  if (f.peak_force_n < f.continuous_force_n)
+    r.fail(n["peak_force"] ? n["peak_force"] : n, "force_feedback.peak_force", "must be >= continuous_force");
+}
+
 }  // namespace
 
 SessionConfig parse_session_config(const std::string& yaml_text, const std::string& source, SessionConfig base,
@@ -207,11 +243,12 @@ SessionConfig parse_session_config(const std::string& yaml_text, const std::stri
   const YAML::Node root = YamlReader::load_text(yaml_text, source);
   const YamlReader r(source);
   try {
-    r.expect_keys(root, "", {"robot", "device", "control", "mapping", "log"});
+    r.expect_keys(root, "", {"robot", "device", "control", "mapping", "log", "force_feedback"});
     if (root["robot"]) read_robot(r, root["robot"], base, robot_keys_read_elsewhere);
     if (root["device"]) read_device(r, root["device"], base);
     if (root["control"]) read_control(r, root["control"], base);
     if (root["mapping"]) read_mapping(r, root["mapping"], base.teleop.mapping);
+    if (root["force_feedback"]) read_force_feedback(r, root["force_feedback"], base);
     if (const YAML::Node log = root["log"]) {
       r.expect_keys(log, "log", {"csv"});
       if (log["csv"]) base.log_path = r.text(log["csv"], "log.csv");

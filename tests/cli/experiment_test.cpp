@@ -1,5 +1,5 @@
-// `urteleop experiment paper` with the real binary: the report and its files, JSON tables,
-// usage errors.
+// `urteleop experiment paper` and `experiment force` with the real binary: the report and its
+// files, JSON tables, usage errors.
 
 #include "cli_runner.hpp"
 
@@ -90,6 +90,34 @@ TEST(ExperimentCli, AnOutputPathThatIsAFileFailsNamingIt) {
   const auto r = run_cli("experiment paper --out " + file.string() + " --no-plots");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find(file.string()), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
+TEST(ExperimentCli, ForceRunsEverySourceAndPrintsTheRunsAsJson) {
+  const fs::path dir = temp_dir("force");
+  const auto r = run_cli("experiment force --out " + dir.string() + " --json --no-plots");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["runs"].size(), 7U);
+  EXPECT_EQ(j["runs"][0]["feedback"], "off");
+  EXPECT_EQ(j["runs"][6]["feedback"], "all");
+  for (const auto& run : j["runs"]) {
+    for (const char* key :
+         {"peak_contact_force_n", "penetration_mm", "peak_device_force_n", "device_energy_j", "protective_stops"}) {
+      EXPECT_TRUE(run.contains(key)) << key;
+    }
+    EXPECT_LE(run["peak_device_force_n"].get<double>(), 3.3);
+    EXPECT_LE(run["max_device_energy_j"].get<double>(), 1e-3);
+  }
+  EXPECT_EQ(j["runs"][0]["peak_device_force_n"].get<double>(), 0.0);
+  EXPECT_LT(j["runs"][6]["peak_contact_force_n"].get<double>(), j["runs"][0]["peak_contact_force_n"].get<double>());
+  EXPECT_TRUE(fs::exists(dir / "report.md"));
+  EXPECT_TRUE(fs::exists(dir / "force.csv"));
+  EXPECT_TRUE(fs::exists(dir / "force_all.csv"));
+  EXPECT_TRUE(fs::exists(dir / "force_contact.gp"));
+  EXPECT_FALSE(fs::exists(dir / "force_contact.png"));  // --no-plots
+  EXPECT_EQ(run_cli("experiment force").status, 2);     // --out is required
+  EXPECT_EQ(run_cli("experiment force --out " + dir.string() + " --series x").status, 2);
   fs::remove_all(dir);
 }
 

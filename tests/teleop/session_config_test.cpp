@@ -124,5 +124,27 @@ TEST(SessionConfig, JointLimitsAndTheSpeedHeadroomHaveRanges) {
   EXPECT_EQ(c.teleop.mapping.limits.joint_acceleration_radps2, 4.0);
 }
 
+TEST(SessionConfig, TheForceFeedbackKeysAreReadAndCheckedNamingTheKey) {
+  const SessionConfig c = parse_session_config(
+      "force_feedback:\n  enabled: false\n  workspace: 250\n  tracking: 40\n  contact: off\n"
+      "  continuous_force: 0.5\n  peak_force: 1.5\n  rate_limit: 30\n  passivity: false\n",
+      "x");
+  EXPECT_FALSE(c.force_feedback);
+  EXPECT_TRUE(c.force.workspace.enabled);
+  EXPECT_EQ(c.force.workspace.gain, 250.0);
+  EXPECT_TRUE(c.force.tracking.enabled);
+  EXPECT_EQ(c.force.tracking.gain, 40.0);
+  EXPECT_FALSE(c.force.contact.enabled);
+  EXPECT_EQ(c.force.continuous_force_n, 0.5);
+  EXPECT_EQ(c.force.peak_force_n, 1.5);
+  EXPECT_EQ(c.force.rate_limit_nps, 30.0);
+  EXPECT_FALSE(c.force.passivity);
+  EXPECT_TRUE(parse_session_config("", "x").force_feedback);
+  EXPECT_EQ(error_of("force_feedback:\n  clamp: -1\n"), "take.yaml:2: force_feedback.clamp: must be >= 0, got -1");
+  EXPECT_EQ(error_of("force_feedback:\n  peak_force: 0.5\n"),
+            "take.yaml:2: force_feedback.peak_force: must be >= continuous_force");
+  EXPECT_NE(error_of("force_feedback:\n  stiffness: 3\n").find("force_feedback.stiffness"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace urteleop::teleop

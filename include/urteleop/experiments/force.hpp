@@ -6,9 +6,11 @@
 // integer-nanosecond timeline; deterministic.
 
 #include "urteleop/device/force_feedback.hpp"
+#include "urteleop/experiments/report.hpp"
 #include "urteleop/sim/model/controller_model.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -74,5 +76,13 @@ const std::vector<std::string>& force_feedback_choices();
 
 /// Throws std::invalid_argument for an unknown `feedback`.
 ForceRunResult run_force(const ForceRunConfig& config);
+
+/// Every choice of force_feedback_choices() with `base`'s other settings, in order.
+std::vector<ForceRunResult> run_force_experiment(const ForceRunConfig& base);
+
+/// report.md (the table and the setup), force.csv (one row per run), force_FEEDBACK.csv (the
+/// time series), the gnuplot scripts and their PNGs, in `dir` (created if missing).
+ReportOutput write_force_report(const std::vector<ForceRunResult>& runs, const ForceRunConfig& base,
+                                const std::filesystem::path& dir, const ReportOptions& options);
 
 }  // namespace urteleop::experiments

@@ -4,6 +4,7 @@
 
 #include "urteleop/experiments/paper.hpp"
 
+#include <cstdarg>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -19,6 +20,17 @@ struct ReportOutput {
   std::vector<std::filesystem::path> files;  // everything written, report.md first
   std::vector<std::string> warnings;         // e.g. gnuplot missing: plots not drawn
 };
+
+/// vsnprintf into a string of at most 511 characters (the reports' lines and CSV rows).
+std::string report_vformat(const char* pattern, va_list args);
+
+/// Writes `text` to `path` and lists it in `out`; throws std::runtime_error naming the file.
+void write_report_file(const std::filesystem::path& path, const std::string& text, ReportOutput& out);
+/// The first lines of every plot script: a PNG of that size, CSV input, a grid.
+std::string gnuplot_header(const std::string& png, int width, int height);
+/// Runs gnuplot on NAME.gp in `dir` for each name; lists each PNG drawn in `out`, or warns (once
+/// when gnuplot is missing, per script when it fails).
+void draw_plots(const std::filesystem::path& dir, const std::vector<std::string>& names, ReportOutput& out);
 
 /// Writes into `dir` (created if missing). Throws std::runtime_error naming the file on an I/O
 /// error.

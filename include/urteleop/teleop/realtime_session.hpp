@@ -4,6 +4,7 @@
 // to a CSV writer thread, a status snapshot for the terminal, the run summary at the end
 // (including each command's latency from its device sample to the socket).
 
+#include "urteleop/device/force_feedback.hpp"
 #include "urteleop/device/input_device.hpp"
 #include "urteleop/runtime/latest_box.hpp"
 #include "urteleop/telemetry/run_statistics.hpp"
@@ -38,6 +39,9 @@ struct RealtimeSessionConfig {
   std::string log_path{};  // CSV telemetry; empty: none
   int fifo_priority{0};
   double robot_timeout_s{0.0};  // no fresh robot state for this long ends the run (robot lost); 0: never
+  /// Force feedback (docs/FORCE.md): after each cycle the cue is published to this loop (which
+  /// the device runs at its own rate); shut down when the run ends. Null: none.
+  device::ForceLoop* force_loop{nullptr};
 };
 
 struct RealtimeSessionResult {

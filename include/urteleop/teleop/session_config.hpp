@@ -3,6 +3,7 @@
 // from the command line. Every key is documented in docs/CONFIG.md.
 
 #include "urteleop/config/number_range.hpp"
+#include "urteleop/device/force_feedback.hpp"
 #include "urteleop/kinematics/model.hpp"
 #include "urteleop/math/types.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
@@ -52,6 +53,9 @@ struct SessionConfig {
   double duration_s{0.0};       // 0: until interrupted (Ctrl-C)
   std::string log_path{};       // CSV telemetry; empty: none
   int fifo_priority{0};         // SCHED_FIFO priority of the control thread; 0: default policy
+  /// Force feedback on devices with force output (docs/FORCE.md); others say so once.
+  bool force_feedback{true};
+  device::ForceFeedbackConfig force{};
 
   double rate_hz() const { return 1.0 / teleop.period_s; }
 };

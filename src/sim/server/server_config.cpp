@@ -181,6 +181,13 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
     if (value <= 0) in.fail(n, k, "must be > 0 (or off)");
     return value;
   };
+  // A plane's normal, of any non-zero length: returned normalised.
+  const auto unit_normal = [&](const YAML::Node& n, const std::string& key) {
+    const auto normal = in.numbers<3>(n, key);
+    const math::Vec3 v(normal[0], normal[1], normal[2]);
+    if (!(v.norm() > 1e-9)) in.fail(n, key, "must not be zero");
+    return math::Vec3(v.normalized());
+  };
   const std::map<std::string, Reader::Handler> safety_keys{
       {"preset",
        [&](auto& n, auto& k) {
@@ -216,10 +223,8 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
            const std::string key = k + "[" + std::to_string(i) + "]";
            in.expect_keys(n[i], key, {"normal", "offset"});
            if (!n[i]["normal"] || !n[i]["offset"]) in.fail(n[i], key, "needs normal and offset");
-           const auto normal = in.numbers<3>(n[i]["normal"], key + ".normal");
-           const math::Vec3 v(normal[0], normal[1], normal[2]);
-           if (!(v.norm() > 1e-9)) in.fail(n[i]["normal"], key + ".normal", "must not be zero");
-           safety.planes[i] = SafetyPlane{v.normalized(), in.number(n[i]["offset"], key + ".offset")};
+           const math::Vec3 v = unit_normal(n[i]["normal"], key + ".normal");
+           safety.planes[i] = SafetyPlane{v, in.number(n[i]["offset"], key + ".offset")};
            safety.plane_count = i + 1;
          }
        }},
@@ -252,11 +257,8 @@ ServerConfig parse_server_config(const std::string& yaml_text, const std::string
            const std::string key = k + "[" + std::to_string(i) + "]";
            in.expect_keys(n[i], key, {"normal", "offset", "stiffness", "damping"});
            if (!n[i]["normal"] || !n[i]["offset"]) in.fail(n[i], key, "needs normal and offset");
-           const auto normal = in.numbers<3>(n[i]["normal"], key + ".normal");
-           const math::Vec3 v(normal[0], normal[1], normal[2]);
-           if (!(v.norm() > 1e-9)) in.fail(n[i]["normal"], key + ".normal", "must not be zero");
-           contact.planes[i] =
-               ContactPlane{v.normalized(), in.number(n[i]["offset"], key + ".offset"), material(n[i], key)};
+           const math::Vec3 v = unit_normal(n[i]["normal"], key + ".normal");
+           contact.planes[i] = ContactPlane{v, in.number(n[i]["offset"], key + ".offset"), material(n[i], key)};
            contact.plane_count = i + 1;
          }
        }},
