@@ -145,6 +145,13 @@ ForceTickOutput step(const ForceFeedbackConfig& config, ForceLoopState& state, c
   return out;
 }
 
+void step_hand(const HandModel& hand, HandState& state, const math::Vec3& intent_m, const math::Vec3& force_n,
+               double dt_s) {
+  const math::Vec3 pull = hand.stiffness_npm * (intent_m - state.position_m) - hand.damping_nspm * state.velocity_mps;
+  state.velocity_mps += dt_s * (pull + force_n) / hand.mass_kg;
+  state.position_m += dt_s * state.velocity_mps;
+}
+
 ForceLoop::ForceLoop(const ForceFeedbackConfig& config, std::uint32_t clutch_mask)
     : config_(config), clutch_mask_(clutch_mask) {
   validate(config_);

@@ -86,8 +86,7 @@ ForceRunResult run_force(const ForceRunConfig& config) {
   device::ForceLoopState loop{};
   device::ForceCue cue{};
   bool has_cue = false;
-  Vec3 hand_p = Vec3::Zero();
-  Vec3 hand_v = Vec3::Zero();
+  device::HandState hand;
 
   const std::int64_t controller_period = runtime::s_to_ns(controller.cycle_period_s());
   const std::int64_t control_period = runtime::s_to_ns(config.control_period_s);
@@ -115,8 +114,8 @@ ForceRunResult run_force(const ForceRunConfig& config) {
   const auto make_sample = [&](double t_s) {
     device::DeviceSample s;
     s.time_s = t_s;
-    s.pose.position_m = hand_p;
-    s.twist.linear_mps = hand_v;
+    s.pose.position_m = hand.position_m;
+    s.twist.linear_mps = hand.velocity_mps;
     s.valid = true;
     s.sequence = ++sequence;
     return s;
@@ -147,9 +146,9 @@ ForceRunResult run_force(const ForceRunConfig& config) {
       cue = teleop::make_force_cue(teleop, cycle, kinematics, now);
       has_cue = true;
       const sim::ControllerState& s = controller.state();
-      result.samples.push_back({now_s, intended_position(sc, now_s).x(), hand_p.x(), s.tcp_pose_actual[0] - start.x(),
-                                std::hypot(s.tcp_force[0], s.tcp_force[1], s.tcp_force[2]), last_force.norm(),
-                                result.device_energy_j});
+      result.samples.push_back(
+          {now_s, intended_position(sc, now_s).x(), hand.position_m.x(), s.tcp_pose_actual[0] - start.x(),
+           std::hypot(s.tcp_force[0], s.tcp_force[1], s.tcp_force[2]), last_force.norm(), result.device_energy_j});
       next_control += control_period;
       continue;
     }
@@ -157,18 +156,15 @@ ForceRunResult run_force(const ForceRunConfig& config) {
     Vec3 f = Vec3::Zero();
     if (feedback_on) {
       device::ForceTickInput in;
-      in.position_m = hand_p;
-      in.velocity_mps = hand_v;
+      in.position_m = hand.position_m;
+      in.velocity_mps = hand.velocity_mps;
       in.dt_s = dt;
       in.now_ns = now;
       f = device::step(force, loop, has_cue ? &cue : nullptr, in).force_n;
     }
-    const Vec3 intent = intended_position(sc, now_s);
-    const YieldingHand& h = config.hand;
-    const Vec3 before = hand_p;
-    hand_v += dt * (h.stiffness_npm * (intent - hand_p) - h.damping_nspm * hand_v + f) / h.mass_kg;
-    hand_p += dt * hand_v;
-    result.device_energy_j += f.dot(hand_p - before);
+    const Vec3 before = hand.position_m;
+    device::step_hand(config.hand, hand, intended_position(sc, now_s), f, dt);
+    result.device_energy_j += f.dot(hand.position_m - before);
     result.max_device_energy_j = std::max(result.max_device_energy_j, result.device_energy_j);
     result.peak_device_force_n = std::max(result.peak_device_force_n, f.norm());
     if (controller.state().contact_penetration_m > 0.0) {

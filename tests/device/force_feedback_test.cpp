@@ -167,20 +167,6 @@ TEST(ForceFeedback, NeverAboveTheLimitsAndNeverFasterThanTheRateLimit) {
   }
 }
 
-/// A hand that yields to the force: a mass on a spring to where the operator means to be.
-struct FfbHand {
-  double mass_kg{0.2};
-  double stiffness_npm{200.0};
-  double damping_nspm{2.0};
-  Vec3 p{Vec3::Zero()};
-  Vec3 v{Vec3::Zero()};
-  void advance(const Vec3& intent_m, const Vec3& device_force_n, double dt) {
-    const Vec3 a = (stiffness_npm * (intent_m - p) - damping_nspm * v + device_force_n) / mass_kg;
-    v += a * dt;
-    p += v * dt;
-  }
-};
-
 // An active rendering: a spring to the origin computed from a position 30 ms old (a cue that lags
 // the hand: negative damping k·τ) and a stiff wall, under jittered ticks. Without the passivity
 // controller the device gives the hand energy; with it, the energy stays at zero or below, up to
@@ -194,7 +180,11 @@ TEST(ForceFeedback, ThePassivityControllerKeepsTheEnergyGivenToTheHandAtOrBelowZ
     config.passivity = passivity;
     config.rate_limit_nps = 1e4;
     ForceLoopState state;
-    FfbHand hand;
+    HandModel hand_model;
+    hand_model.mass_kg = 0.2;
+    hand_model.stiffness_npm = 200.0;
+    hand_model.damping_nspm = 2.0;
+    HandState hand;
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> jitter(0.0006, 0.0016);
     std::array<Vec3, 64> history{};
@@ -203,16 +193,16 @@ TEST(ForceFeedback, ThePassivityControllerKeepsTheEnergyGivenToTheHandAtOrBelowZ
     for (int k = 0; k < 8000; ++k) {
       const double dt = jitter(rng);
       t += dt;
-      history[static_cast<std::size_t>(k) % history.size()] = hand.p;
+      history[static_cast<std::size_t>(k) % history.size()] = hand.position_m;
       const Vec3 arm = history[static_cast<std::size_t>(k + 37) % history.size()];  // ~30 ms ago
       ForceCue cue = engaged_cue();
       cue.produced_ns = kFfbNow;
       cue.workspace_min_m = {-0.04, -1.0, -1.0};
       cue.workspace_max_m = {0.04, 1.0, 1.0};
       for (int i = 0; i < 3; ++i) cue.tracking_error_m[i] = -arm[i];
-      const ForceTickOutput out = step(config, state, &cue, tick_at(hand.p, kFfbNow, dt));
+      const ForceTickOutput out = step(config, state, &cue, tick_at(hand.position_m, kFfbNow, dt));
       const Vec3 intent(0.06 * std::sin(2.0 * math::kPi * 1.5 * t), 0.02 * std::cos(2.0 * math::kPi * 0.7 * t), 0.0);
-      hand.advance(intent, out.force_n, dt);
+      step_hand(hand_model, hand, intent, out.force_n, dt);
       max_energy = std::max(max_energy, state.energy_j);
     }
     std::printf("passivity %s: energy given to the hand %.6f J (max %.6f J)\n", passivity ? "on" : "off",
@@ -224,6 +214,16 @@ TEST(ForceFeedback, ThePassivityControllerKeepsTheEnergyGivenToTheHandAtOrBelowZ
       EXPECT_GT(state.energy_j, 0.01) << "the scenario must be active without the controller";
     }
   }
+}
+
+TEST(ForceFeedback, TheYieldingHandSettlesWhereItsSpringBalancesTheDeviceForce) {
+  const HandModel hand;  // 0.3 kg, 100 N/m, 8 N s/m
+  HandState state;
+  const Vec3 intent(0.01, 0.0, 0.0);
+  for (int k = 0; k < 5000; ++k) step_hand(hand, state, intent, Vec3(-0.5, 0.0, 0.2), 0.001);
+  EXPECT_NEAR(state.position_m.x(), 0.01 - 0.5 / 100.0, 1e-9);
+  EXPECT_NEAR(state.position_m.z(), 0.2 / 100.0, 1e-9);
+  EXPECT_NEAR(state.velocity_mps.norm(), 0.0, 1e-9);
 }
 
 TEST(ForceFeedback, TheContactForceIsLowPassed) {

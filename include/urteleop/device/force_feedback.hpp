@@ -108,6 +108,23 @@ struct ForceLoopState {
 ForceTickOutput step(const ForceFeedbackConfig& config, ForceLoopState& state, const ForceCue* cue,
                      const ForceTickInput& input);
 
+/// An operator's hand on a stylus that yields to the device's force, for closed-loop haptic runs
+/// in virtual time: a mass pulled by a spring (and a damper) toward where the operator means the
+/// stylus to be; the device's force acts on it. The defaults are assumed (docs/FORCE.md): a
+/// relaxed grip.
+struct HandModel {
+  double mass_kg{0.3};
+  double stiffness_npm{100.0};
+  double damping_nspm{8.0};
+};
+struct HandState {
+  math::Vec3 position_m{math::Vec3::Zero()};
+  math::Vec3 velocity_mps{math::Vec3::Zero()};
+};
+/// One step of dt (semi-implicit Euler) under `force_n` from the device, toward `intent_m`.
+void step_hand(const HandModel& hand, HandState& state, const math::Vec3& intent_m, const math::Vec3& force_n,
+               double dt_s);
+
 struct DeviceSample;
 
 /// What the latest tick did, for status lines, telemetry and tests (flat: it goes through a box).

@@ -16,14 +16,6 @@
 
 namespace urteleop::experiments {
 
-/// The operator's hand on the stylus: mass m pulled by a spring k (and damper c) toward the
-/// intended position; the device's force acts on it. All assumed (docs/FORCE.md).
-struct YieldingHand {
-  double mass_kg{0.3};
-  double stiffness_npm{100.0};
-  double damping_nspm{8.0};
-};
-
 struct ForceScenario {
   double approach_m{0.02};  // from the start to where the TCP sphere first touches the wall
   double push_m{0.01};      // the operator means to go this far beyond the touch
@@ -39,7 +31,7 @@ struct ForceScenario {
 struct ForceRunConfig {
   std::string feedback{"off"};          // off | workspace | clamp | joint_limits | tracking | contact | all
   device::ForceFeedbackConfig force{};  // gains; `feedback` chooses which sources are on
-  YieldingHand hand{};
+  device::HandModel hand{};             // the yielding hand (device/force_feedback.hpp)
   ForceScenario scenario{};
   sim::ControllerSeries series{sim::ControllerSeries::cb3};
   double control_period_s{0.008};
