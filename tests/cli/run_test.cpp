@@ -95,6 +95,22 @@ TEST(RunCli, SimFromTheFileStartsTheSimulatorAtTheFilesJoints) {
   EXPECT_EQ(j["robot"].get<std::string>().rfind("simulator (ur3, ", 0), 0U) << j["robot"];
 }
 
+TEST(RunCli, ADeviceWithoutForceOutputSaysSoOnceAndForceFeedbackOffSaysNothing) {
+  const auto count = [](const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  const std::string line = "force feedback: scripted:line has no force output; running without it";
+  auto r = run_cli("run --sim --device scripted:line --duration 0.3");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count(r.err, line), 1U) << r.err;
+  const auto [path, off] = run_with_config("ffb-off.yaml", "force_feedback:\n  enabled: false\n",
+                                           "--sim --duration 0.3 --device scripted:line");
+  ASSERT_EQ(off.status, 0) << off.err;
+  EXPECT_EQ(count(off.err, "force feedback:"), 0U) << off.err;
+}
+
 TEST(RunCli, ShippedConfigsParse) {
   // A config that parses but names an unreachable robot fails to connect (exit 1), not usage.
   for (const char* file : {"demo.yaml", "ur10-touch.yaml", "ur5e-spacemouse.yaml"}) {
