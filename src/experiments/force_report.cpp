@@ -2,7 +2,6 @@
 
 #include "urteleop/experiments/force.hpp"
 
-#include <cstdarg>
 #include <cstdio>
 #include <string>
 #include <system_error>
@@ -13,23 +12,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string line_of(const char* pattern, ...) __attribute__((format(printf, 1, 2)));
-std::string line_of(const char* pattern, ...) {
-  va_list args;
-  va_start(args, pattern);
-  std::string text = report_vformat(pattern, args);
-  va_end(args);
-  return text;
-}
-
 std::string summary_csv(const std::vector<ForceRunResult>& runs) {
   std::string csv =
       "feedback,peak_contact_force_n,penetration_mm,peak_device_force_n,rms_device_force_n,device_energy_j,"
       "max_device_energy_j,protective_stops,oscillation_mm\n";
   for (const ForceRunResult& r : runs) {
-    csv += line_of("%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%llu,%.6g\n", r.feedback.c_str(), r.peak_contact_force_n,
-                   r.penetration_mm, r.peak_device_force_n, r.rms_device_force_n, r.device_energy_j,
-                   r.max_device_energy_j, static_cast<unsigned long long>(r.protective_stops), r.oscillation_mm);
+    csv += report_format("%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%llu,%.6g\n", r.feedback.c_str(), r.peak_contact_force_n,
+                         r.penetration_mm, r.peak_device_force_n, r.rms_device_force_n, r.device_energy_j,
+                         r.max_device_energy_j, static_cast<unsigned long long>(r.protective_stops), r.oscillation_mm);
   }
   return csv;
 }
@@ -37,8 +27,8 @@ std::string summary_csv(const std::vector<ForceRunResult>& runs) {
 std::string series_csv(const ForceRunResult& r) {
   std::string csv = "time_s,intent_x_mm,hand_x_mm,actual_x_mm,contact_force_n,device_force_n,device_energy_j\n";
   for (const ForceRunSample& s : r.samples) {
-    csv += line_of("%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", s.time_s, 1e3 * s.intent_x_m, 1e3 * s.hand_x_m,
-                   1e3 * s.actual_x_m, s.contact_force_n, s.device_force_n, s.energy_j);
+    csv += report_format("%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", s.time_s, 1e3 * s.intent_x_m, 1e3 * s.hand_x_m,
+                         1e3 * s.actual_x_m, s.contact_force_n, s.device_force_n, s.energy_j);
   }
   return csv;
 }
@@ -47,12 +37,12 @@ std::string series_csv(const ForceRunResult& r) {
 std::string runs_gp(const std::vector<ForceRunResult>& runs, const std::string& name, int column, const char* ylabel,
                     const char* title) {
   std::string gp = gnuplot_header(name + ".png", 1000, 520);
-  gp += line_of(
+  gp += report_format(
       "set termoption noenhanced\nset title '%s'\nset xlabel 'time (s)'\nset ylabel '%s'\nset key outside right\nplot ",
       title, ylabel);
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    gp += line_of("%s'force_%s.csv' skip 1 using 1:%d with lines title '%s'", i > 0 ? ", \\\n     " : "",
-                  runs[i].feedback.c_str(), column, runs[i].feedback.c_str());
+    gp += report_format("%s'force_%s.csv' skip 1 using 1:%d with lines title '%s'", i > 0 ? ", \\\n     " : "",
+                        runs[i].feedback.c_str(), column, runs[i].feedback.c_str());
   }
   return gp + "\n";
 }
@@ -66,8 +56,9 @@ std::string position_gp(const std::vector<ForceRunResult>& runs) {
   for (const ForceRunResult& r : runs) {
     if (r.feedback != "off" && r.feedback != "all") continue;
     if (first)
-      gp += line_of("'force_%s.csv' skip 1 using 1:2 with lines dt 2 title 'intent', \\\n     ", r.feedback.c_str());
-    gp += line_of(
+      gp += report_format("'force_%s.csv' skip 1 using 1:2 with lines dt 2 title 'intent', \\\n     ",
+                          r.feedback.c_str());
+    gp += report_format(
         "%s'force_%s.csv' skip 1 using 1:3 with lines title 'hand (%s)', \\\n     'force_%s.csv' skip 1 "
         "using 1:4 with lines title 'arm (%s)'",
         first ? "" : ", \\\n     ", r.feedback.c_str(), r.feedback.c_str(), r.feedback.c_str(), r.feedback.c_str());
@@ -81,17 +72,17 @@ std::string force_markdown(const std::vector<ForceRunResult>& runs, const ForceR
   const ForceScenario& s = c.scenario;
   std::string md = "# Force feedback: pushing into a wall and sliding along it\n\n";
   if (!options.command_line.empty()) md += "Made by `" + options.command_line + "`.\n\n";
-  md += line_of(
+  md += report_format(
       "Virtual time, %s controller (%.0f Hz control, %.0f Hz device loop). The operator means to move the "
       "stylus %.0f mm toward a wall (the TCP sphere touches it after %.0f mm) in %.1f s, then %.0f mm along it "
       "in %.1f s, then hold %.1f s. ",
       c.series == sim::ControllerSeries::cb3 ? "CB3" : "e-Series", 1.0 / c.control_period_s, 1.0 / c.device_period_s,
       1e3 * (s.approach_m + s.push_m), 1e3 * s.approach_m, s.push_s, 1e3 * s.slide_m, s.slide_s, s.hold_s);
-  md += line_of(
+  md += report_format(
       "The hand is a %.2f kg mass on a %.0f N/m spring (damping %.0f N s/m) to that intent, and the device's "
       "force acts on it (assumed figures, docs/FORCE.md). ",
       c.hand.mass_kg, c.hand.stiffness_npm, c.hand.damping_nspm);
-  md += line_of(
+  md += report_format(
       "Wall %.0f N/m, %.0f N s/m; the workspace box ends %.0f mm beyond the touch; the safety configuration's "
       "force limit is %.0f N.\n\n",
       s.wall_stiffness_npm, s.wall_damping_nspm, 1e3 * s.workspace_margin_m, c.force_limit_n);
@@ -100,10 +91,10 @@ std::string force_markdown(const std::vector<ForceRunResult>& runs, const ForceR
       "contact (N) | device energy (J) | max device energy (J) | protective stops | oscillation in hold (mm) |\n"
       "|---|---|---|---|---|---|---|---|---|\n";
   for (const ForceRunResult& r : runs) {
-    md += line_of("| %s | %.1f | %.2f | %.3f | %.3f | %.2e | %.2e | %llu | %.3f |\n", r.feedback.c_str(),
-                  r.peak_contact_force_n, r.penetration_mm, r.peak_device_force_n, r.rms_device_force_n,
-                  r.device_energy_j, r.max_device_energy_j, static_cast<unsigned long long>(r.protective_stops),
-                  r.oscillation_mm);
+    md += report_format("| %s | %.1f | %.2f | %.3f | %.3f | %.2e | %.2e | %llu | %.3f |\n", r.feedback.c_str(),
+                        r.peak_contact_force_n, r.penetration_mm, r.peak_device_force_n, r.rms_device_force_n,
+                        r.device_energy_j, r.max_device_energy_j, static_cast<unsigned long long>(r.protective_stops),
+                        r.oscillation_mm);
   }
   md +=
       "\nDevice energy is Σ F·Δx over every device tick: the work the device did on the hand (≤ 0: the haptic "

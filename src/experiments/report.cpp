@@ -20,16 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The report's own printf: short lines (at most 511 characters).
-std::string format(const char* pattern, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* pattern, ...) {
-  va_list args;
-  va_start(args, pattern);
-  std::string text = report_vformat(pattern, args);
-  va_end(args);
-  return text;
-}
-
 std::string series_name(sim::ControllerSeries series) { return std::string(ur::profile_of(series).name); }
 
 std::string model_name(kinematics::ModelId id) {
@@ -57,10 +47,10 @@ std::string fig3_csv(const PaperResults& r) {
   const std::size_t n = r.fig3.empty() ? 0 : r.fig3.front().samples.size();
   for (std::size_t i = 0; i < n; ++i) {
     const JointStreamSample& ideal = r.fig3.front().samples[i];
-    s << format("%.4f,%.6f,%.6f", ideal.time_s, ideal.ideal_q_rad, ideal.ideal_qd_radps);
+    s << report_format("%.4f,%.6f,%.6f", ideal.time_s, ideal.ideal_q_rad, ideal.ideal_qd_radps);
     for (const JointStreamRun& run : r.fig3) {
       const JointStreamSample& x = run.samples.at(i);
-      s << format(",%.6f,%.6f", x.actual_q_rad, x.actual_qd_radps);
+      s << report_format(",%.6f,%.6f", x.actual_q_rad, x.actual_qd_radps);
     }
     s << '\n';
   }
@@ -74,8 +64,8 @@ std::string table2_csv(const PaperResults& r) {
     const PaperTable2Row& p = paper_table2().at(i);
     const TrackingMetrics& m = r.table2[i].metrics;
     s << r.table2[i].motion
-      << format(",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f\n", p.expected_m, p.actual_m, p.error_m, m.expected_displacement_m,
-                m.actual_displacement_m, m.displacement_error_m, m.final_error_mm);
+      << report_format(",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f\n", p.expected_m, p.actual_m, p.error_m,
+                       m.expected_displacement_m, m.actual_displacement_m, m.displacement_error_m, m.final_error_mm);
   }
   return s.str();
 }
@@ -84,7 +74,7 @@ std::string fig5_csv(const PaperResults& r) {
   std::ostringstream s;
   s << "time_s,vx_mps,vy_mps,vz_mps,wx_radps,wy_radps,wz_radps\n";
   for (const auto& row : r.fig5.tcp_speed) {
-    s << format("%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", row[0], row[1], row[2], row[3], row[4], row[5], row[6]);
+    s << report_format("%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", row[0], row[1], row[2], row[3], row[4], row[5], row[6]);
   }
   return s.str();
 }
@@ -96,10 +86,11 @@ std::string comparison_csv(const PaperResults& r) {
   for (const TeleopRun& run : r.comparison) {
     const TrackingMetrics& m = run.metrics;
     s << run.motion << ',' << controller_name(run.controller)
-      << format(",%g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%d,%llu,%llu\n", run.rate_hz, m.final_error_mm,
-                m.final_error_mrad, m.rms_error_mm, m.max_error_mm, m.rms_error_mrad, m.max_error_mrad,
-                m.peak_acceleration_mps2, m.peak_jerk_mps3, m.stops,
-                static_cast<unsigned long long>(m.protective_stops), static_cast<unsigned long long>(m.corrections));
+      << report_format(",%g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%d,%llu,%llu\n", run.rate_hz, m.final_error_mm,
+                       m.final_error_mrad, m.rms_error_mm, m.max_error_mm, m.rms_error_mrad, m.max_error_mrad,
+                       m.peak_acceleration_mps2, m.peak_jerk_mps3, m.stops,
+                       static_cast<unsigned long long>(m.protective_stops),
+                       static_cast<unsigned long long>(m.corrections));
   }
   return s.str();
 }
@@ -113,7 +104,7 @@ std::string final_error_csv(const PaperResults& r) {
   for (const MotionSpec& motion : compared_motions()) {
     s << motion.name;
     for (teleop::ControllerKind c : r.compared_controllers) {
-      s << format(",%.5f", comparison_run(r, motion.name, c).metrics.final_error_mm);
+      s << report_format(",%.5f", comparison_run(r, motion.name, c).metrics.final_error_mm);
     }
     s << '\n';
   }
@@ -124,24 +115,26 @@ std::string final_error_csv(const PaperResults& r) {
 
 std::string fig3_gp(const PaperResults& r) {
   std::string gp = gnuplot_header("fig3.png", 1000, 560);
-  gp += format("set title \"Fig. 3: joint %d following a sine (%.2f rad, %.2f Hz), streamed at %g Hz — %s %s\"\n",
-               r.sine.joint + 1, r.sine.amplitude_rad, r.sine.frequency_hz, r.sine.stream_rate_hz,
-               model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
+  gp +=
+      report_format("set title \"Fig. 3: joint %d following a sine (%.2f rad, %.2f Hz), streamed at %g Hz — %s %s\"\n",
+                    r.sine.joint + 1, r.sine.amplitude_rad, r.sine.frequency_hz, r.sine.stream_rate_hz,
+                    model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
   gp += "set xlabel 'time (s)'\nset ylabel 'joint velocity (rad/s)'\nset key top right box opaque\n";
   gp += "plot 'fig3.csv' skip 1 using 1:3 with lines lw 2 dt 2 lc rgb 'black' title 'ideal'";
   int column = 5;
   const char* colours[] = {"#d62728", "#1f77b4"};
   for (std::size_t i = 0; i < r.fig3.size(); ++i, column += 2) {
-    gp += format(", '' skip 1 using 1:%d with lines lw 1.5 lc rgb '%s' title '%s'", column, colours[i % 2],
-                 r.fig3[i].command.c_str());
+    gp += report_format(", '' skip 1 using 1:%d with lines lw 1.5 lc rgb '%s' title '%s'", column, colours[i % 2],
+                        r.fig3[i].command.c_str());
   }
   return gp + "\n";
 }
 
 std::string table2_gp(const PaperResults& r) {
   std::string gp = gnuplot_header("table2.png", 900, 500);
-  gp += format("set title \"Table 2: speedl-only drift at %g Hz — the paper's UR10 and the simulated %s %s\"\n",
-               r.options.paper_rate_hz, model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
+  gp += report_format("set title \"Table 2: speedl-only drift at %g Hz — the paper's UR10 and the simulated %s %s\"\n",
+                      r.options.paper_rate_hz, model_name(r.options.model).c_str(),
+                      series_name(r.options.series).c_str());
   gp +=
       "set ylabel 'displacement error (mm)'\nset style data histograms\nset style histogram clustered gap 1\n"
       "set style fill solid 0.8 border -1\nset boxwidth 0.9\nset key top left box opaque\nset yrange [0:*]\n"
@@ -152,7 +145,7 @@ std::string table2_gp(const PaperResults& r) {
 
 std::string fig5_gp(const PaperResults& r) {
   std::string gp = gnuplot_header("fig5.png", 1000, 720);
-  gp += format(
+  gp += report_format(
       "set multiplot layout 2,1 title \"Fig. 5: TCP speed under the paper's loop (speedl at %g Hz, movel "
       "every %d cycles), random motion — %s %s\"\n",
       r.fig5.rate_hz, teleop::PaperControllerConfig{}.correction_every_cycles, model_name(r.options.model).c_str(),
@@ -171,15 +164,15 @@ std::string fig5_gp(const PaperResults& r) {
 
 std::string comparison_gp(const PaperResults& r) {
   std::string gp = gnuplot_header("comparison.png", 1000, 540);
-  gp += format("set title \"Final tracking error by controller (%g Hz, simulated %s %s; log scale)\"\n",
-               r.controller_rate_hz, model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
+  gp += report_format("set title \"Final tracking error by controller (%g Hz, simulated %s %s; log scale)\"\n",
+                      r.controller_rate_hz, model_name(r.options.model).c_str(), series_name(r.options.series).c_str());
   gp +=
       "set ylabel 'final position error (mm)'\nset logscale y\nset style data histograms\n"
       "set style histogram clustered gap 1\nset style fill solid 0.8 border -1\nset boxwidth 0.9\n"
       "set key outside right top box\n";
   gp += "plot 'final_error.csv' skip 1 using 2:xtic(1) title '" + controller_name(r.compared_controllers.at(0)) + "'";
   for (std::size_t i = 1; i < r.compared_controllers.size(); ++i) {
-    gp += format(", '' skip 1 using %zu title '%s'", i + 2, controller_name(r.compared_controllers[i]).c_str());
+    gp += report_format(", '' skip 1 using %zu title '%s'", i + 2, controller_name(r.compared_controllers[i]).c_str());
   }
   return gp + "\n";
 }
@@ -228,14 +221,14 @@ std::string comparison_table(const PaperResults& r) {
         if (first || v < lowest) lowest = v;
         first = false;
       }
-      best.push_back(format("%.*f", c.decimals, lowest));
+      best.push_back(report_format("%.*f", c.decimals, lowest));
     }
     for (teleop::ControllerKind k : r.compared_controllers) {
       const TrackingMetrics& m = comparison_run(r, motion.name, k).metrics;
       md += "| " + motion.name + " | " + controller_name(k) + " |";
       for (std::size_t i = 0; i < comparison_columns().size(); ++i) {
         const Column& c = comparison_columns()[i];
-        const std::string text = format("%.*f", c.decimals, c.value(m));
+        const std::string text = report_format("%.*f", c.decimals, c.value(m));
         md += text == best[i] ? " **" + text + "** |" : " " + text + " |";
       }
       md += "\n";
@@ -271,9 +264,12 @@ int run_gnuplot(const fs::path& dir, const std::string& script, const std::strin
 
 }  // namespace
 
-std::string report_vformat(const char* pattern, va_list args) {
+std::string report_format(const char* pattern, ...) {
   char buffer[512];
+  va_list args;
+  va_start(args, pattern);
   const int n = std::vsnprintf(buffer, sizeof buffer, pattern, args);
+  va_end(args);
   return std::string(buffer, static_cast<std::size_t>(std::clamp(n, 0, static_cast<int>(sizeof buffer) - 1)));
 }
 
@@ -286,7 +282,7 @@ void write_report_file(const fs::path& path, const std::string& text, ReportOutp
 }
 
 std::string gnuplot_header(const std::string& png, int width, int height) {
-  return format(
+  return report_format(
       "set terminal pngcairo size %d,%d font 'sans,10'\nset output '%s'\nset datafile separator ','\n"
       "set grid\n",
       width, height, png.c_str());
@@ -322,7 +318,7 @@ PaperVerdict feedback_verdict(const PaperResults& r) {
     const double paper = paper_table2()[i].error_m * 1e3;
     if (!(feedback < paper)) {
       verdict.below_paper_table2 = false;
-      verdict.paper_exceptions.push_back(motion + format(" (%.3f mm against %.3f mm)", feedback, paper));
+      verdict.paper_exceptions.push_back(motion + report_format(" (%.3f mm against %.3f mm)", feedback, paper));
     }
   }
   for (const MotionSpec& motion : compared_motions()) {
@@ -330,7 +326,8 @@ PaperVerdict feedback_verdict(const PaperResults& r) {
     const double speedl = final_error(motion.name, teleop::ControllerKind::paper_speedl_only);
     if (!(feedback < speedl)) {
       verdict.below_simulated_speedl_only = false;
-      verdict.simulated_exceptions.push_back(motion.name + format(" (%.3f mm against %.3f mm)", feedback, speedl));
+      verdict.simulated_exceptions.push_back(motion.name +
+                                             report_format(" (%.3f mm against %.3f mm)", feedback, speedl));
     }
   }
   return verdict;
@@ -340,24 +337,25 @@ std::string report_markdown(const PaperResults& r, const ReportOptions& options)
   const PaperOptions& o = r.options;
   std::string md = "# The paper's experiments, reproduced in simulation\n\n";
   md += "Made by `" + options.command_line + "`; every figure below comes from that run. ";
-  md += format("Simulated arm: %s on a %s controller (%g Hz cycle), seed %llu. ", model_name(o.model).c_str(),
-               series_name(o.series).c_str(), r.controller_rate_hz, static_cast<unsigned long long>(o.seed));
-  md += format(
+  md += report_format("Simulated arm: %s on a %s controller (%g Hz cycle), seed %llu. ", model_name(o.model).c_str(),
+                      series_name(o.series).c_str(), r.controller_rate_hz, static_cast<unsigned long long>(o.seed));
+  md += report_format(
       "Operator: a scripted hand at 1 kHz with %.0f %% rate jitter, %.3f mm / %.2f mrad RMS tremor "
       "at %g-%g Hz, positions quantised to %.3f mm, %.3f mm / %.2f mrad white sample noise. ",
       o.hand_jitter * 100, o.hand_tremor_m * 1e3, o.hand_tremor_rot_rad * 1e3, 8.0, 12.0, o.hand_quantum_m * 1e3,
       o.hand_noise_m * 1e3, o.hand_rot_noise_rad * 1e3);
-  md += format(
+  md += report_format(
       "Simulated controller: servoj as a P-law with lookahead damping; a new script runs from the "
       "cycle after its arrival plus %.0f ms, no motion carried over (docs/SIMULATOR.md). ",
       sim::script_switch_preset(o.series).takeover_s * 1e3);
-  md += o.filter_cutoff_hz > 0 ? format("Device-pose filter: 2nd-order Butterworth at %g Hz. ", o.filter_cutoff_hz)
-                               : std::string("Device-pose filter: off (the default). ");
+  md += o.filter_cutoff_hz > 0
+            ? report_format("Device-pose filter: 2nd-order Butterworth at %g Hz. ", o.filter_cutoff_hz)
+            : std::string("Device-pose filter: off (the default). ");
   md += "How each result is obtained, and what it does and does not say about a real arm: docs/EXPERIMENTS.md.\n\n";
 
   // Fig. 3
   md += "## Fig. 3: position commands jerk, velocity commands do not\n\n";
-  md += format(
+  md += report_format(
       "Joint %d (1 = base, 6 = wrist 3) follows q = q0 + %.2f·(1 − cos 2π·%.2f·t) rad for %g s; each %g Hz tick sends "
       "the next "
       "target with movej (URScript defaults a, v) or the ideal velocity with speedj (a = %g rad/s², "
@@ -368,11 +366,12 @@ std::string report_markdown(const PaperResults& r, const ReportOptions& options)
       "| streamed with | scripts | velocity RMS deviation (rad/s) | max deviation (rad/s) | stops | at rest "
       "while the ideal moves | final position error (rad) |\n|---|---:|---:|---:|---:|---:|---:|\n";
   for (const JointStreamRun& run : r.fig3) {
-    md += format("| %s | %llu | %.4f | %.4f | %d | %.0f %% | %.4f |\n", run.command.c_str(),
-                 static_cast<unsigned long long>(run.scripts_sent), run.velocity_rms_deviation_radps,
-                 run.velocity_max_deviation_radps, run.stops, run.rest_fraction * 100, run.final_position_error_rad);
+    md += report_format("| %s | %llu | %.4f | %.4f | %d | %.0f %% | %.4f |\n", run.command.c_str(),
+                        static_cast<unsigned long long>(run.scripts_sent), run.velocity_rms_deviation_radps,
+                        run.velocity_max_deviation_radps, run.stops, run.rest_fraction * 100,
+                        run.final_position_error_rad);
   }
-  md += format(
+  md += report_format(
       "\nA stop: the joint below 0.02 rad/s for %g s or longer while the ideal moves faster than 0.1 rad/s; "
       "\"at rest\" counts every cycle of that kind.\n",
       kMinStopDurationS);
@@ -381,7 +380,7 @@ std::string report_markdown(const PaperResults& r, const ReportOptions& options)
   md += "```\n\n![Fig. 3](fig3.png)\n\nData: `fig3.csv`; plot: `fig3.gp`.\n\n";
 
   // Table 2
-  md += format(
+  md += report_format(
       "## Table 2: speedl-only drift\n\nThe paper's streamed speedl without correction "
       "(`paper-speedl-only`, %g Hz, speedl a = %g m/s², t = %g s) on its five motions. Expected: the "
       "target's displacement from the first to the last cycle (%g s after the motion ends); actual: the "
@@ -395,15 +394,15 @@ std::string report_markdown(const PaperResults& r, const ReportOptions& options)
   for (std::size_t i = 0; i < r.table2.size(); ++i) {
     const PaperTable2Row& p = paper_table2().at(i);
     const TrackingMetrics& m = r.table2[i].metrics;
-    md += format("| %s | %.5f | %.5f | %.5f | %.5f | %.5f | %.5f | %.3f |\n", r.table2[i].motion.c_str(), p.expected_m,
-                 p.actual_m, p.error_m, m.expected_displacement_m, m.actual_displacement_m, m.displacement_error_m,
-                 m.final_error_mm);
+    md += report_format("| %s | %.5f | %.5f | %.5f | %.5f | %.5f | %.5f | %.3f |\n", r.table2[i].motion.c_str(),
+                        p.expected_m, p.actual_m, p.error_m, m.expected_displacement_m, m.actual_displacement_m,
+                        m.displacement_error_m, m.final_error_mm);
   }
   md += "\n![Table 2](table2.png)\n\nData: `table2.csv`; plot: `table2.gp`.\n\n";
 
   // Fig. 5
   const TrackingMetrics& f5 = r.fig5.metrics;
-  md += format(
+  md += report_format(
       "## Fig. 5: the paper's closed loop on random motion\n\nspeedl at %g Hz with a movel to the expected "
       "pose every %d cycles (`paper`). %llu corrections; final error %.3f mm; peak TCP acceleration "
       "%.2f m/s², peak jerk %.0f m/s³; stops of the TCP while the target moved: %d.\n\n"
@@ -413,7 +412,7 @@ std::string report_markdown(const PaperResults& r, const ReportOptions& options)
       f5.stops);
 
   // Comparison
-  md += format(
+  md += report_format(
       "## Controllers compared\n\nEvery controller at %g Hz (the controller's cycle) on the same six "
       "motions and the same hand. Errors are |target − TCP| over the engaged cycles (position in mm, "
       "orientation in mrad); acceleration and jerk are the TCP's, from the reported TCP speed; a stop is "

@@ -4,7 +4,6 @@
 
 #include "urteleop/experiments/paper.hpp"
 
-#include <cstdarg>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -21,8 +20,8 @@ struct ReportOutput {
   std::vector<std::string> warnings;         // e.g. gnuplot missing: plots not drawn
 };
 
-/// vsnprintf into a string of at most 511 characters (the reports' lines and CSV rows).
-std::string report_vformat(const char* pattern, va_list args);
+/// printf into a string of at most 511 characters (the reports' lines and CSV rows).
+std::string report_format(const char* pattern, ...) __attribute__((format(printf, 1, 2)));
 
 /// Writes `text` to `path` and lists it in `out`; throws std::runtime_error naming the file.
 void write_report_file(const std::filesystem::path& path, const std::string& text, ReportOutput& out);
