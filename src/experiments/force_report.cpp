@@ -8,8 +8,6 @@
 
 namespace urteleop::experiments {
 
-namespace fs = std::filesystem;
-
 namespace {
 
 std::string summary_csv(const std::vector<ForceRunResult>& runs) {
@@ -118,9 +116,9 @@ std::vector<ForceRunResult> run_force_experiment(const ForceRunConfig& base) {
 }
 
 ReportOutput write_force_report(const std::vector<ForceRunResult>& runs, const ForceRunConfig& base,
-                                const fs::path& dir, const ReportOptions& options) {
+                                const std::filesystem::path& dir, const ReportOptions& options) {
   std::error_code ec;
-  fs::create_directories(dir, ec);
+  std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
   ReportOutput out;
   write_report_file(dir / "report.md", force_markdown(runs, base, options), out);
