@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 
 namespace urteleop::teleop {
 namespace {
@@ -81,6 +82,28 @@ TEST_F(ForceCueFixture, ALimitedTargetShowsAsAClampOffsetAgainstTheMotion) {
   const device::ForceCue cue = make_force_cue(teleop, r, ur10(), 0);
   // The wanted target is ahead (device -y) of the limited one.
   EXPECT_LT(cue_vec(cue.clamp_offset_m).y(), -0.01);
+}
+
+TEST_F(ForceCueFixture, NearAJointLimitThePushMovesThatJointAway) {
+  // Wrist 3 (joint 6) 0.05 rad from its upper limit: half-way into the 0.1 rad margin.
+  const kinematics::RobotModel& model = ur10().model();
+  link.state.q[5] = model.q_max_rad[5] - 0.05;
+  link.state.tcp_pose = math::to_ur_pose(ur10().forward(link.state.q));
+  config.mapping.translation_scale = 1.0;
+  config.mapping.device_to_robot = math::Mat3::Identity();
+  config.mapping.workspace = {};
+  Teleoperator teleop(link, ur10(), config);
+  CycleResult r = cycle_at(teleop, Vec3::Zero());
+  r = cycle_at(teleop, Vec3::Zero());
+  ASSERT_EQ(r.state, SupervisorState::teleoperating);
+  const device::ForceCue cue = make_force_cue(teleop, r, ur10(), 0);
+  const Vec3 push = cue_vec(cue.joint_limit_push);
+  EXPECT_NEAR(push.norm(), 0.5, 1e-9) << "direction × proximity";
+  // Moving the TCP along the push (no rotation) turns joint 6 down, away from its limit.
+  math::Vec6 twist = math::Vec6::Zero();
+  twist.head<3>() = push;
+  const math::Vec6 qd = ur10().jacobian(link.state.q).partialPivLu().solve(twist);
+  EXPECT_LT(qd[5], 0.0);
 }
 
 TEST_F(ForceCueFixture, NothingWhileIdleAndAFaultOnEveryFaultState) {
