@@ -118,6 +118,18 @@ TEST(UrscriptDriverFunctions, JointStateGetters) {
   EXPECT_EQ(r.messages[3], "[1, 2, 3, 4, 5, 6]");
 }
 
+TEST(UrscriptDriverFunctions, TcpForceIsTheHostsContactWrenchAsAPose) {
+  RecordingHost host;
+  host.wrench = {0, 0, 12.5, 0, 0, 0};
+  const ScriptRun r = run_on(host,
+                             "f = get_tcp_force()\n"
+                             "textmsg(f)\n"
+                             "textmsg(f[2])\n");
+  ASSERT_EQ(r.messages.size(), 2U) << r.error;
+  EXPECT_EQ(r.messages[0], "p[0, 0, 12.5, 0, 0, 0]");
+  EXPECT_EQ(r.messages[1], "12.5");
+}
+
 TEST(UrscriptDriverFunctions, JointHistoryReadsBackAndRefusesBeyondWhatIsKept) {
   RecordingHost host;
   host.history = {{1, 1, 1, 1, 1, 1}, {2, 2, 2, 2, 2, 2}};
