@@ -12,6 +12,16 @@ target_compile_definitions(urteleop_asio INTERFACE ASIO_STANDALONE ASIO_NO_DEPRE
 target_link_libraries(urteleop_asio INTERFACE Threads::Threads)
 install(TARGETS urteleop_asio EXPORT urteleopTargets)
 urteleop_layer(ur         DEPS urteleop::math urteleop::runtime urteleop_asio)
+# The control program of the program transport (resources/), embedded as text at build time.
+set(URTELEOP_CONTROL_PROGRAM ${PROJECT_SOURCE_DIR}/resources/urteleop_control.script)
+set(URTELEOP_CONTROL_PROGRAM_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/control_program_text.cpp)
+add_custom_command(OUTPUT ${URTELEOP_CONTROL_PROGRAM_CPP}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${URTELEOP_CONTROL_PROGRAM} -DOUTPUT=${URTELEOP_CONTROL_PROGRAM_CPP}
+          -DSYMBOL=kControlProgramText -DNAMESPACE=urteleop::ur::detail -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${URTELEOP_CONTROL_PROGRAM} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  COMMENT "Embedding resources/urteleop_control.script")
+target_sources(urteleop_ur PRIVATE ${URTELEOP_CONTROL_PROGRAM_CPP})
+set_source_files_properties(${URTELEOP_CONTROL_PROGRAM_CPP} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 urteleop_layer(device     DEPS urteleop::math urteleop::runtime)
 # Optional hardware backends (src/device/<backend>/) are added to urteleop_device here.
 # AUTO builds a backend when its SDK is found, ON fails without it, OFF leaves it out;

@@ -7,6 +7,7 @@
 
 #include "urteleop/runtime/clock.hpp"
 #include "urteleop/runtime/spsc_queue.hpp"
+#include "urteleop/ur/primary.hpp"
 #include "urteleop/ur/realtime.hpp"
 #include "urteleop/ur/rtde.hpp"
 #include "urteleop/ur/stream_framer.hpp"
@@ -30,6 +31,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <thread>
 
@@ -100,8 +102,20 @@ constexpr std::array<char, rtde_outputs_length()> join_rtde_outputs() {
 constexpr std::array kRtdeOutputChars = join_rtde_outputs();
 constexpr std::string_view kRtdeOutputs{kRtdeOutputChars.data(), kRtdeOutputChars.size()};
 
-void fill_from_rtde(const RtdeDataPackage& data, RobotState& out) noexcept {
+// The program transport adds the program's output registers (applied sequence, status) after
+// these rows, in kProgramRegisters order.
+void fill_from_rtde(const RtdeDataPackage& data, bool program, RobotState& out) noexcept {
   for (std::size_t i = 0; i < kRtdeOutputCount; ++i) kRtdeOutputRows[i].set(data.values[i], out);
+  if (program) {
+    out.applied_sequence = data.values[kRtdeOutputCount].as_int32();
+    out.program_status = data.values[kRtdeOutputCount + 1].as_int32();
+  }
+}
+
+std::string rtde_outputs_for(const RobotClientConfig& config) {
+  std::string names{kRtdeOutputs};
+  if (config.transport == Transport::program) names += "," + program_output_names(config.program);
+  return names;
 }
 
 void require(bool ok, const char* field, const std::string& why) {
@@ -126,6 +140,12 @@ void RobotClientConfig::validate() const {
           "must be a number of seconds no smaller than reconnect_initial_s");
   require(positive(rtde_frequency_hz) && rtde_frequency_hz <= 500.0, "rtde_frequency_hz", "must be in (0, 500]");
   require(rtde_protocol_version == 1 || rtde_protocol_version == 2, "rtde_protocol_version", "must be 1 or 2");
+  if (transport == Transport::program) {
+    require(state_interface == StateInterface::rtde, "state_interface",
+            "must be rtde for the program transport (set-points go to RTDE input registers)");
+    require(connect_script, "connect_script", "must be true for the program transport (the program is uploaded)");
+    program.validate();
+  }
 }
 
 // The script socket as the control thread sees it: 0 = none, else (generation << 32) | (fd + 1).
@@ -157,13 +177,38 @@ class ScriptHandle {
   std::atomic<bool> in_use_{false};
 };
 
+// A non-blocking writer to a socket the I/O thread owns: what a send could not write whole waits
+// in `pending` and goes out first next time, so the controller never sees half a message followed
+// by another. Control (sending) thread only, apart from the handle.
+struct Outbox {
+  ScriptHandle handle;
+  std::span<char> pending;
+  std::atomic<std::uint64_t>* bytes_sent{nullptr};
+  std::size_t begin{0};
+  std::size_t end{0};
+  std::uint32_t generation{0};
+};
+
 struct RobotClient::Impl {
   explicit Impl(RobotClientConfig c)
       : config(std::move(c)),
+        program(config.transport == Transport::program),
+        rtde_outputs(rtde_outputs_for(config)),
+        program_inputs(program ? program_input_names(config.program) : std::string{}),
+        program_script(program ? render_control_program(config.program) : std::string{}),
         framer(config.state_interface == StateInterface::rtde ? StreamFramer::Protocol::rtde
-                                                              : StreamFramer::Protocol::realtime) {}
+                                                              : StreamFramer::Protocol::realtime) {
+    script_out.pending = pending;
+    script_out.bytes_sent = &script_bytes_sent;
+    rtde_out.pending = rtde_pending;
+    rtde_out.bytes_sent = &rtde_bytes_sent;
+  }
 
   RobotClientConfig config;
+  const bool program;
+  const std::string rtde_outputs;
+  const std::string program_inputs;
+  const std::string program_script;
   asio::io_context io;
   std::thread thread;
   bool started{false};
@@ -172,7 +217,6 @@ struct RobotClient::Impl {
   runtime::LatestBox<RobotState> box;
   runtime::LatestBox<ErrorText> last_error;
   runtime::SpscQueue<ClientEvent, 256> events;
-  ScriptHandle script_handle;
   std::atomic<ConnectionState> connection{ConnectionState::stopped};
   std::atomic<bool> has_state{false};
   std::atomic<bool> stale{false};
@@ -188,6 +232,11 @@ struct RobotClient::Impl {
   std::atomic<std::uint64_t> events_dropped{0};
   std::atomic<std::uint64_t> out_of_order{0};
   std::atomic<int> rtde_version{0};
+  std::atomic<std::uint64_t> rtde_bytes_sent{0};
+  std::atomic<std::uint64_t> program_uploads{0};
+  std::atomic<std::uint64_t> setpoints_sent{0};
+  std::atomic<std::int32_t> last_setpoint_sequence{0};
+  std::atomic<std::uint64_t> program_errors{0};
 
   // I/O thread only.
   tcp::socket state_socket{io};
@@ -208,10 +257,13 @@ struct RobotClient::Impl {
   RobotState state{};
   // The newest controller time published on this connection; NaN until the first packet.
   double newest_controller_time_s{std::numeric_limits<double>::quiet_NaN()};
-  std::array<std::uint8_t, 4096> discard{};
+  StreamFramer script_framer{StreamFramer::Protocol::primary};  // robot messages on the script port
   // RTDE session (I/O thread).
-  enum class RtdePhase : std::uint8_t { version, setup, start, streaming };
+  enum class RtdePhase : std::uint8_t { version, setup, setup_inputs, start, streaming };
   RtdePhase rtde_phase{RtdePhase::version};
+  // Program transport: the input recipe, set up before start. Written only while the RTDE
+  // outbox's handle is retired; the control thread reads it after acquiring the handle.
+  RtdeRecipe input_recipe{};
   std::uint16_t rtde_protocol{kRtdeProtocolV2};
   RtdeDecodePlan rtde_plan{};  // the output recipe, resolved once when the controller confirms it
   RtdeDataPackage rtde_data{};
@@ -220,9 +272,12 @@ struct RobotClient::Impl {
   // Control (sending) thread only.
   ScriptBuffer script_buffer;
   std::array<char, kMaxScriptBytes> pending{};
-  std::size_t pending_begin{0};
-  std::size_t pending_end{0};
-  std::uint32_t pending_generation{0};
+  Outbox script_out;
+  std::array<char, 256> rtde_pending{};
+  Outbox rtde_out;
+  RtdeDataPackage setpoint_package{};
+  std::array<std::uint8_t, 256> setpoint_bytes{};
+  std::int32_t next_sequence{1};
 
   // ---- I/O thread ------------------------------------------------------------------------------
 
@@ -290,7 +345,8 @@ struct RobotClient::Impl {
   }
 
   void close_sockets() {
-    script_handle.retire();
+    script_out.handle.retire();
+    rtde_out.handle.retire();
     asio::error_code ignored;
     state_socket.close(ignored);
     script_socket.close(ignored);
@@ -336,7 +392,8 @@ struct RobotClient::Impl {
     connects.fetch_add(1, std::memory_order_relaxed);
     connection.store(ConnectionState::connected, std::memory_order_release);
     if (config.connect_script) {
-      script_handle.publish(ScriptHandle::pack(generation, script_socket.native_handle()));
+      script_out.handle.publish(ScriptHandle::pack(generation, script_socket.native_handle()));
+      script_framer.reset();
       read_script(generation);
     }
     framer.reset();
@@ -370,12 +427,39 @@ struct RobotClient::Impl {
     return false;
   }
 
+  // The script port sends the version message, 10 Hz state and robot messages: read it all (a
+  // controller that cannot send may drop our scripts) and surface the errors among the messages.
   void read_script(std::uint32_t gen) {
-    script_socket.async_read_some(asio::buffer(discard), [this, gen](const asio::error_code& error, std::size_t n) {
-      if (!read_succeeded(gen, error, "script")) return;
-      script_bytes_received.fetch_add(n, std::memory_order_relaxed);
-      read_script(gen);
-    });
+    const MutableBytes area = script_framer.write_area();
+    script_socket.async_read_some(
+        asio::buffer(area.data(), area.size()), [this, gen](const asio::error_code& error, std::size_t n) {
+          if (!read_succeeded(gen, error, "script")) return;
+          script_framer.commit(n);
+          script_bytes_received.fetch_add(n, std::memory_order_relaxed);
+          for (;;) {
+            const FramerOutput out = script_framer.next();
+            if (out.event == FramerEvent::need_more) break;
+            if (out.event == FramerEvent::error) {
+              script_framer.reset();  // what we only watch: drop the bytes, keep the connection
+              break;
+            }
+            on_script_packet(out.packet);
+          }
+          read_script(gen);
+        });
+  }
+
+  void on_script_packet(Bytes packet) {
+    const auto header = decode_primary_header(packet);
+    if (!header.ok() || header->type != static_cast<std::uint8_t>(PrimaryPacketType::robot_message)) return;
+    RobotMessage message;
+    if (!decode_robot_message(packet, message).ok() || message.type != RobotMessageType::runtime_exception) return;
+    program_errors.fetch_add(1, std::memory_order_relaxed);
+    Text why;
+    format_text(why, "controller error (line %d:%d): %.*s", message.line, message.column,
+                static_cast<int>(message.text.size()), message.text.data());
+    record_error(why);
+    emit(ClientEventKind::program_error, why);
   }
 
   void read_state(std::uint32_t gen) {
@@ -490,7 +574,7 @@ struct RobotClient::Impl {
         }
         rtde_version.store(rtde_protocol, std::memory_order_relaxed);
         rtde_phase = RtdePhase::setup;
-        const RtdeSetupOutputsRequest request{config.rtde_frequency_hz, kRtdeOutputs};
+        const RtdeSetupOutputsRequest request{config.rtde_frequency_hz, rtde_outputs};
         send_rtde(gen, encode_setup_outputs(request, rtde_protocol, rtde_request));
         return link_up;
       }
@@ -499,14 +583,38 @@ struct RobotClient::Impl {
         const auto reply = decode_setup_reply(packet, RtdeMessageType::setup_outputs, rtde_protocol);
         if (!reply.ok()) return rtde_failure("setup outputs reply", reply.error(), stream_offset);
         const auto recipe = recipe_from_types(reply->recipe_id, reply->types);
-        if (!recipe.ok() || recipe->count != kRtdeOutputCount) {
+        const std::size_t expected = kRtdeOutputCount + (program ? kProgramOutputCount : 0);
+        if (!recipe.ok() || recipe->count != expected) {
           Text why;
           format_text(why, "RTDE output recipe refused: asked for %.*s, controller answered %.*s",
-                      static_cast<int>(kRtdeOutputs.size()), kRtdeOutputs.data(), static_cast<int>(reply->types.size()),
+                      static_cast<int>(rtde_outputs.size()), rtde_outputs.data(), static_cast<int>(reply->types.size()),
                       reply->types.data());
           return rtde_failure(why);
         }
         rtde_plan = make_decode_plan(*recipe);
+        if (program) {
+          rtde_phase = RtdePhase::setup_inputs;
+          send_rtde(gen, encode_setup_inputs(program_inputs, rtde_request));
+          return link_up;
+        }
+        rtde_phase = RtdePhase::start;
+        send_rtde(gen, encode_empty_request(RtdeMessageType::start, rtde_request));
+        return link_up;
+      }
+      case RtdeMessageType::setup_inputs: {
+        if (rtde_phase != RtdePhase::setup_inputs) break;
+        const auto reply = decode_setup_reply(packet, RtdeMessageType::setup_inputs, rtde_protocol);
+        if (!reply.ok()) return rtde_failure("setup inputs reply", reply.error(), stream_offset);
+        const auto recipe = recipe_from_types(reply->recipe_id, reply->types);
+        if (reply->recipe_id == 0 || !recipe.ok() || recipe->count != kProgramInputCount) {
+          // IN_USE: another RTDE client writes these registers (choose another register_base).
+          Text why;
+          format_text(why, "RTDE input recipe refused: asked for %.*s, controller answered %.*s",
+                      static_cast<int>(program_inputs.size()), program_inputs.data(),
+                      static_cast<int>(reply->types.size()), reply->types.data());
+          return rtde_failure(why);
+        }
+        input_recipe = *recipe;
         rtde_phase = RtdePhase::start;
         send_rtde(gen, encode_empty_request(RtdeMessageType::start, rtde_request));
         return link_up;
@@ -521,6 +629,8 @@ struct RobotClient::Impl {
           return rtde_failure(why);
         }
         rtde_phase = RtdePhase::streaming;
+        // The I/O thread writes nothing more on this socket: set-points may now go out on it.
+        if (program) rtde_out.handle.publish(ScriptHandle::pack(generation, state_socket.native_handle()));
         return true;
       }
       case RtdeMessageType::data_package: {
@@ -536,7 +646,7 @@ struct RobotClient::Impl {
           emit(ClientEventKind::protocol_error, why);
           return true;
         }
-        fill_from_rtde(rtde_data, state);
+        fill_from_rtde(rtde_data, program, state);
         publish_state(received_ns);
         return true;
       }
@@ -606,65 +716,108 @@ struct RobotClient::Impl {
 
   // ---- control thread --------------------------------------------------------------------------
 
-  // Writes what send() left queued; true when nothing remains.
-  bool write_pending(int fd, SendResult& result) noexcept {
-    while (pending_begin < pending_end) {
-      const ssize_t n =
-          ::send(fd, pending.data() + pending_begin, pending_end - pending_begin, MSG_DONTWAIT | MSG_NOSIGNAL);
+  // Writes what an earlier send left queued in `box`; true when nothing remains.
+  static bool write_pending(Outbox& box, int fd, SendResult& result) noexcept {
+    while (box.begin < box.end) {
+      const ssize_t n = ::send(fd, box.pending.data() + box.begin, box.end - box.begin, MSG_DONTWAIT | MSG_NOSIGNAL);
       if (n < 0) {
         if (errno == EINTR) continue;
         result = errno == EAGAIN || errno == EWOULDBLOCK ? SendResult{SendStatus::would_block, {}, 0}
                                                          : SendResult{SendStatus::io_error, {}, errno};
         return false;
       }
-      pending_begin += static_cast<std::size_t>(n);
-      script_bytes_sent.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
+      box.begin += static_cast<std::size_t>(n);
+      box.bytes_sent->fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
     }
-    pending_begin = pending_end = 0;
+    box.begin = box.end = 0;
     return true;
   }
 
-  SendResult write_script(std::string_view text) noexcept {
-    const std::uint64_t handle = script_handle.acquire();
+  // `text` must fit box.pending (checked by the callers).
+  static SendResult write_to(Outbox& box, std::string_view text) noexcept {
+    const std::uint64_t handle = box.handle.acquire();
     SendResult result{SendStatus::sent, {}, 0};
     if (handle == 0) {
       result.status = SendStatus::not_connected;
     } else {
-      const int fd = ScriptHandle::fd(handle);
-      if (pending_generation != ScriptHandle::generation(handle)) {
-        pending_begin = pending_end = 0;  // what was queued belonged to a closed connection
-        pending_generation = ScriptHandle::generation(handle);
+      result = write_on(box, handle, text);
+    }
+    box.handle.release();
+    return result;
+  }
+
+  // The write itself, with box.handle acquired and non-zero.
+  static SendResult write_on(Outbox& box, std::uint64_t handle, std::string_view text) noexcept {
+    SendResult result{SendStatus::sent, {}, 0};
+    const int fd = ScriptHandle::fd(handle);
+    if (box.generation != ScriptHandle::generation(handle)) {
+      box.begin = box.end = 0;  // what was queued belonged to a closed connection
+      box.generation = ScriptHandle::generation(handle);
+    }
+    if (!write_pending(box, fd, result) || text.empty()) return result;
+    std::size_t written = 0;
+    for (;;) {
+      const ssize_t n = ::send(fd, text.data() + written, text.size() - written, MSG_DONTWAIT | MSG_NOSIGNAL);
+      if (n >= 0) {
+        written += static_cast<std::size_t>(n);
+        box.bytes_sent->fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
+        if (written == text.size()) break;
+        continue;
       }
-      if (write_pending(fd, result) && !text.empty()) {
-        std::size_t written = 0;
-        for (;;) {
-          const ssize_t n = ::send(fd, text.data() + written, text.size() - written, MSG_DONTWAIT | MSG_NOSIGNAL);
-          if (n >= 0) {
-            written += static_cast<std::size_t>(n);
-            script_bytes_sent.fetch_add(static_cast<std::uint64_t>(n), std::memory_order_relaxed);
-            if (written == text.size()) break;
-            continue;
-          }
-          if (errno == EINTR) continue;
-          if (errno != EAGAIN && errno != EWOULDBLOCK) {
-            result = {SendStatus::io_error, {}, errno};
-          } else if (written == 0) {
-            result = {SendStatus::would_block, {}, 0};
-          }
-          break;
-        }
-        if (result.status == SendStatus::sent && written < text.size()) {
-          // Keep the rest so the controller never sees half a line followed by the next one.
-          const std::size_t rest = text.size() - written;
-          std::memcpy(pending.data(), text.data() + written, rest);
-          pending_begin = 0;
-          pending_end = rest;
-          result.status = SendStatus::queued;
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        result = {SendStatus::io_error, {}, errno};
+      } else if (written == 0) {
+        result = {SendStatus::would_block, {}, 0};
+      }
+      break;
+    }
+    if (result.status == SendStatus::sent && written < text.size()) {
+      // Keep the rest so the controller never sees half a message followed by the next one.
+      const std::size_t rest = text.size() - written;
+      std::memcpy(box.pending.data(), text.data() + written, rest);
+      box.begin = 0;
+      box.end = rest;
+      result.status = SendStatus::queued;
+    }
+    return result;
+  }
+
+  SendResult write_script(std::string_view text) noexcept { return write_to(script_out, text); }
+
+  // Program transport: one set-point as one RTDE data package to the input recipe.
+  SendResult write_setpoint(const ProgramSetpoint& setpoint) noexcept {
+    const std::uint64_t handle = rtde_out.handle.acquire();
+    SendResult result{SendStatus::not_connected, {}, 0};
+    if (handle != 0) {
+      // input_recipe and rtde_protocol are stable while the handle is held (see input_recipe).
+      RtdeDataPackage& p = setpoint_package;
+      p.recipe_id = input_recipe.id;
+      p.count = kProgramInputCount;
+      p.values[0].integer[0] = static_cast<std::uint64_t>(static_cast<std::int64_t>(setpoint.mode));
+      p.values[1].integer[0] = static_cast<std::uint64_t>(static_cast<std::int64_t>(setpoint.sequence));
+      for (std::size_t i = 0; i < setpoint.values.size(); ++i) p.values[2 + i].real[0] = setpoint.values[i];
+      const auto encoded = encode_data_package(input_recipe, p, rtde_protocol, setpoint_bytes);
+      if (!encoded.ok() || *encoded > rtde_pending.size()) {
+        result = {SendStatus::invalid_command, {"setpoint", "does not encode with the input recipe"}, 0};
+      } else {
+        result = write_on(rtde_out, handle,
+                          std::string_view{reinterpret_cast<const char*>(setpoint_bytes.data()), *encoded});
+        if (result.ok()) {
+          setpoints_sent.fetch_add(1, std::memory_order_relaxed);
+          last_setpoint_sequence.store(setpoint.sequence, std::memory_order_relaxed);
         }
       }
     }
-    script_handle.release();
+    rtde_out.handle.release();
     return result;
+  }
+
+  // The next sequence number: positive, never 0 (the registers' value before any client wrote).
+  std::int32_t take_sequence() noexcept {
+    const std::int32_t s = next_sequence;
+    next_sequence = next_sequence == std::numeric_limits<std::int32_t>::max() ? 1 : next_sequence + 1;
+    return s;
   }
 };
 
@@ -690,6 +843,7 @@ void RobotClient::start() {
 void RobotClient::stop() {
   Impl& d = *impl_;
   if (!d.thread.joinable()) return;
+  if (d.program) (void)end_program(std::chrono::milliseconds(500));  // never leave the arm streaming
   asio::post(d.io, [&d] { d.shut_down(); });
   d.thread.join();
 }
@@ -704,6 +858,20 @@ bool RobotClient::latest(RobotState& out) const noexcept {
 
 SendResult RobotClient::send(const Command& command) noexcept {
   Impl& d = *impl_;
+  if (d.program) {
+    ProgramSetpoint setpoint;
+    if (const auto error = to_setpoint(command, d.next_sequence, setpoint)) {
+      return {SendStatus::invalid_command, *error, 0};
+    }
+    RobotState newest;
+    if (d.box.read(newest) == 0 || !d.has_state.load(std::memory_order_acquire)) {
+      return {SendStatus::not_connected, {}, 0};
+    }
+    if (!program_ready(newest)) return {SendStatus::program_not_running, {}, 0};
+    const SendResult result = d.write_setpoint(setpoint);
+    if (result.ok()) (void)d.take_sequence();
+    return result;
+  }
   if (const auto error = format_script(command, d.script_buffer)) {
     return {SendStatus::invalid_command, *error, 0};
   }
@@ -717,7 +885,70 @@ SendResult RobotClient::send_script(std::string_view text) noexcept {
   return impl_->write_script(text);
 }
 
-SendResult RobotClient::flush() noexcept { return impl_->write_script({}); }
+SendResult RobotClient::flush() noexcept {
+  Impl& d = *impl_;
+  if (d.program) {
+    const SendResult rtde = Impl::write_to(d.rtde_out, {});
+    if (!rtde.ok() && rtde.status != SendStatus::not_connected) return rtde;
+  }
+  return d.write_script({});
+}
+
+SendResult RobotClient::upload_program() noexcept {
+  Impl& d = *impl_;
+  if (!d.program) return {SendStatus::invalid_command, {"transport", "is not program: there is no program to upload"}, 0};
+  const SendResult result = send_script(d.program_script);
+  if (result.ok()) d.program_uploads.fetch_add(1, std::memory_order_relaxed);
+  return result;
+}
+
+bool RobotClient::program_ready(const RobotState& state) noexcept {
+  if (!state.program_running) return false;
+  switch (static_cast<ProgramStatus>(state.program_status)) {
+    case ProgramStatus::ready:
+    case ProgramStatus::streaming:
+    case ProgramStatus::extrapolating:
+    case ProgramStatus::stopped:
+      return true;
+    default:
+      return false;
+  }
+}
+
+bool RobotClient::wait_for_program(std::chrono::milliseconds timeout) const {
+  const auto give_up = std::chrono::steady_clock::now() + timeout;
+  RobotState scratch;
+  while (!latest(scratch) || !program_ready(scratch)) {
+    if (std::chrono::steady_clock::now() >= give_up) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+bool RobotClient::end_program(std::chrono::milliseconds timeout) noexcept {
+  Impl& d = *impl_;
+  if (!d.program) return true;
+  const auto give_up = std::chrono::steady_clock::now() + timeout;
+  RobotState s;
+  if (d.box.read(s) == 0 || !d.has_state.load(std::memory_order_acquire) || !s.program_running) return true;
+  const std::int32_t sequence = d.next_sequence;
+  SendResult sent = d.write_setpoint(exit_setpoint(sequence));
+  while (sent.status == SendStatus::would_block && std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    sent = d.write_setpoint(exit_setpoint(sequence));
+  }
+  if (!sent.ok()) return false;
+  (void)d.take_sequence();
+  const std::uint64_t after = s.sequence;
+  while (std::chrono::steady_clock::now() < give_up) {
+    if (sent.status == SendStatus::queued) sent = Impl::write_to(d.rtde_out, {});
+    if (d.box.read(s) != 0 && s.sequence > after && !s.program_running) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return false;
+}
+
+std::string_view RobotClient::program_text() const noexcept { return impl_->program_script; }
 
 RobotClientStatus RobotClient::status() const noexcept {
   const Impl& d = *impl_;
@@ -737,6 +968,11 @@ RobotClientStatus RobotClient::status() const noexcept {
   s.events_dropped = d.events_dropped.load(std::memory_order_relaxed);
   s.out_of_order = d.out_of_order.load(std::memory_order_relaxed);
   s.rtde_protocol_version = d.rtde_version.load(std::memory_order_relaxed);
+  s.transport = d.config.transport;
+  s.program_uploads = d.program_uploads.load(std::memory_order_relaxed);
+  s.setpoints_sent = d.setpoints_sent.load(std::memory_order_relaxed);
+  s.last_setpoint_sequence = d.last_setpoint_sequence.load(std::memory_order_relaxed);
+  s.program_errors = d.program_errors.load(std::memory_order_relaxed);
   ErrorText error;
   if (d.last_error.read(error) != 0) s.last_error = error.text;
   return s;

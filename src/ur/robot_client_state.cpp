@@ -30,6 +30,8 @@ std::string_view to_string(SendStatus status) noexcept {
       return "invalid command";
     case SendStatus::io_error:
       return "I/O error";
+    case SendStatus::program_not_running:
+      return "control program not running";
   }
   return "unknown";
 }
@@ -42,6 +44,22 @@ std::string_view to_string(StateInterface interface) noexcept {
       return "rtde";
   }
   return "unknown";
+}
+
+std::string_view to_string(Transport transport) noexcept {
+  switch (transport) {
+    case Transport::scripts:
+      return "scripts";
+    case Transport::program:
+      return "program";
+  }
+  return "unknown";
+}
+
+std::optional<Transport> parse_transport(std::string_view text) noexcept {
+  if (text == "scripts") return Transport::scripts;
+  if (text == "program") return Transport::program;
+  return std::nullopt;
 }
 
 std::string_view to_string(ConnectionState state) noexcept {
@@ -76,6 +94,8 @@ std::string_view to_string(ClientEventKind kind) noexcept {
       return "protective stop cleared";
     case ClientEventKind::protocol_error:
       return "protocol error";
+    case ClientEventKind::program_error:
+      return "program error";
   }
   return "unknown";
 }

@@ -7,6 +7,7 @@
 // writes script bytes with a non-blocking send.
 
 #include "urteleop/runtime/latest_box.hpp"
+#include "urteleop/ur/control_program.hpp"
 #include "urteleop/ur/robot_link.hpp"
 #include "urteleop/ur/series.hpp"
 
@@ -14,6 +15,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -22,6 +24,14 @@ namespace urteleop::ur {
 /// Where the state stream comes from.
 enum class StateInterface : std::uint8_t { realtime, rtde };
 std::string_view to_string(StateInterface interface) noexcept;
+
+/// How commands reach the arm. `scripts`: every send() is a one-line URScript program on the
+/// script port (the paper's method). `program`: the control program (ur/control_program.hpp)
+/// is uploaded once by upload_program() and every send() is one RTDE data package to its input
+/// registers; needs the RTDE state interface.
+enum class Transport : std::uint8_t { scripts, program };
+std::string_view to_string(Transport transport) noexcept;
+std::optional<Transport> parse_transport(std::string_view text) noexcept;
 
 struct RobotClientConfig {
   std::string host{"127.0.0.1"};
@@ -39,6 +49,8 @@ struct RobotClientConfig {
   bool reconnect{true};  // false: stay disconnected after the first loss
   double rtde_frequency_hz{profile_of(ControllerSeries::cb3).rtde_frequency_hz};  // output recipe rate (RTDE v2 only)
   int rtde_protocol_version{2};  // asked first; version 1 is the fallback
+  Transport transport{Transport::scripts};
+  ControlProgramConfig program{};  // transport == program: registers and the program's limits
 
   /// Throws std::invalid_argument naming the field for a bad value (non-finite, <= 0, ...).
   void validate() const;
@@ -58,6 +70,8 @@ enum class ClientEventKind : std::uint8_t {
   protective_stop,  // safety mode became PROTECTIVE_STOP
   protective_stop_cleared,
   protocol_error,  // a malformed packet; the connection is dropped and rebuilt
+  program_error,   // the controller reported an error on the script port (runtime exception,
+                   // refused program, RTDE watchdog); `detail` has its text
 };
 std::string_view to_string(ClientEventKind kind) noexcept;
 
@@ -86,6 +100,11 @@ struct RobotClientStatus {
   std::uint64_t events_dropped{0};         // events lost because nobody polled them
   std::uint64_t out_of_order{0};           // state packets dropped: older than the newest one published
   int rtde_protocol_version{0};            // negotiated (RTDE mode, once connected)
+  Transport transport{Transport::scripts};
+  std::uint64_t program_uploads{0};        // upload_program() calls that reached the socket
+  std::uint64_t setpoints_sent{0};         // program transport: data packages written whole
+  std::int32_t last_setpoint_sequence{0};  // program transport: the newest sequence sent
+  std::uint64_t program_errors{0};         // error messages the controller sent on the script port
   std::array<char, 120> last_error{};      // NUL-terminated; empty when none so far
   std::string_view last_error_text() const noexcept;
 };
@@ -120,6 +139,21 @@ class RobotClient final : public RobotLink {
 
   /// Blocks the caller (never the control thread!) until a fresh state arrives, or the timeout.
   bool wait_for_state(std::chrono::milliseconds timeout) const;
+
+  // ---- Program transport (config().transport == program) ------------------------------------
+  /// Sends the control program over the script port (non-blocking, as send_script). Call it when
+  /// a session engages, and again after a reconnect or a program stop when the operator
+  /// re-engages: the client never re-uploads by itself. Same thread as send().
+  SendResult upload_program() noexcept;
+  /// True when `state` shows the control program running and ready for (or using) set-points.
+  static bool program_ready(const RobotState& state) noexcept;
+  /// Blocks the caller (setup code) until the newest state shows program_ready, or the timeout.
+  bool wait_for_program(std::chrono::milliseconds timeout) const;
+  /// Asks the program to stop the arm and end (the exit set-point), then waits up to `timeout`
+  /// for it to stop running. True when it no longer runs. Same thread as send(); stop() calls it.
+  bool end_program(std::chrono::milliseconds timeout) noexcept;
+  /// The rendered program text (what upload_program() sends).
+  std::string_view program_text() const noexcept;
 
   const RobotClientConfig& config() const noexcept;
 

@@ -20,6 +20,7 @@ enum class SendStatus : std::uint8_t {
   not_connected,    // no connection to the controller right now
   invalid_command,  // refused by the formatter (non-finite or out of range); see script_error
   io_error,         // the socket failed; the link reconnects by itself
+  program_not_running,  // program transport: the control program does not run (upload it)
 };
 std::string_view to_string(SendStatus status) noexcept;
 
@@ -40,7 +41,8 @@ class RobotLink {
   /// the newest state if there ever was one (out.sequence != 0), else it is left alone.
   virtual bool latest(RobotState& out) const noexcept = 0;
 
-  /// Formats `command` and writes it without blocking. Call from one thread only.
+  /// Formats `command` (scripts) or encodes it as a set-point (program transport) and writes it
+  /// without blocking. Call from one thread only.
   virtual SendResult send(const Command& command) noexcept = 0;
 };
 

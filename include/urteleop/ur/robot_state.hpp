@@ -23,6 +23,10 @@ struct RobotState {
   double controller_time_s{0};      // controller's own clock (uptime)
   std::int64_t receive_time_ns{0};  // local CLOCK_MONOTONIC when the packet was complete
   std::uint64_t sequence{0};        // 1, 2, 3, ... over the client's lifetime (0: no state yet)
+  // Program transport only (ur/control_program.hpp), from the program's output registers: the
+  // set-point sequence it applied this cycle and its ur::ProgramStatus code (0 otherwise).
+  std::int32_t applied_sequence{0};
+  std::int32_t program_status{0};
 
   bool protective_stop() const noexcept { return safety_mode == SafetyMode::protective_stop; }
   friend bool operator==(const RobotState&, const RobotState&) = default;
