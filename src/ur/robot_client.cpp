@@ -896,7 +896,8 @@ SendResult RobotClient::flush() noexcept {
 
 SendResult RobotClient::upload_program() noexcept {
   Impl& d = *impl_;
-  if (!d.program) return {SendStatus::invalid_command, {"transport", "is not program: there is no program to upload"}, 0};
+  if (!d.program)
+    return {SendStatus::invalid_command, {"transport", "is not program: there is no program to upload"}, 0};
   const SendResult result = send_script(d.program_script);
   if (result.ok()) d.program_uploads.fetch_add(1, std::memory_order_relaxed);
   return result;

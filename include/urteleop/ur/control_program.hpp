@@ -72,10 +72,10 @@ struct ControlProgramConfig {
   // fieldbus/PLC adapters, and it is where ur_rtde puts its registers by default); UR's Client
   // Library uses no int or float input registers. Integers 24-25 in and out, floats 24-33 in.
   int register_base{24};
-  int extrapolate_cycles{3};           // cycles a stale set-point is extended before the stop
-  double stop_linear_m_s2{2.0};        // stopl deceleration after a speedl stream went stale
-  double stop_joint_rad_s2{4.0};       // stopj deceleration otherwise (and on exit)
-  double watchdog_min_hz{10.0};        // rtde_set_watchdog on the sequence register ("stop")
+  int extrapolate_cycles{3};      // cycles a stale set-point is extended before the stop
+  double stop_linear_m_s2{2.0};   // stopl deceleration after a speedl stream went stale
+  double stop_joint_rad_s2{4.0};  // stopj deceleration otherwise (and on exit)
+  double watchdog_min_hz{10.0};   // rtde_set_watchdog on the sequence register ("stop")
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;

@@ -14,12 +14,12 @@
 namespace urteleop::ur {
 
 enum class SendStatus : std::uint8_t {
-  sent,             // the whole script line is in the socket's send buffer
-  queued,           // part of it is; the rest goes out first on the next send (or flush)
-  would_block,      // the send buffer is full: nothing of this command was written
-  not_connected,    // no connection to the controller right now
-  invalid_command,  // refused by the formatter (non-finite or out of range); see script_error
-  io_error,         // the socket failed; the link reconnects by itself
+  sent,                 // the whole script line is in the socket's send buffer
+  queued,               // part of it is; the rest goes out first on the next send (or flush)
+  would_block,          // the send buffer is full: nothing of this command was written
+  not_connected,        // no connection to the controller right now
+  invalid_command,      // refused by the formatter (non-finite or out of range); see script_error
+  io_error,             // the socket failed; the link reconnects by itself
   program_not_running,  // program transport: the control program does not run (upload it)
 };
 std::string_view to_string(SendStatus status) noexcept;
