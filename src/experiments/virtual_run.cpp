@@ -23,6 +23,7 @@ class CorruptingLink final : public ur::RobotLink {
     return fresh;
   }
   ur::SendResult send(const ur::Command& command) noexcept override { return inner_->send(command); }
+  ur::SendResult engage() noexcept override { return inner_->engage(); }
   bool corrupt{false};
 
  private:
@@ -37,7 +38,8 @@ VirtualRunResult run_virtual(const device::SampleSource& operator_source, const 
     throw std::invalid_argument("run_virtual: period and duration must be positive");
   }
   sim::SimController controller(config.robot);
-  sim::InProcessLink link(controller, ur::profile_of(config.robot.series).realtime_layout);
+  sim::InProcessLink link(controller, ur::profile_of(config.robot.series).realtime_layout, config.transport,
+                          config.program);
   const kinematics::Kinematics kinematics(kinematics::model(config.robot.model), config.robot.tcp_offset);
   CorruptingLink corrupting(link, config.faults.corrupt_tcp_x_m);
   teleop::Teleoperator teleop = config.make_controller ? teleop::Teleoperator(corrupting, kinematics, config.teleop,
@@ -108,6 +110,8 @@ VirtualRunResult run_virtual(const device::SampleSource& operator_source, const 
   teleop.stop();
   result.summary = statistics.summary();
   result.scripts_sent = link.scripts_sent();
+  result.setpoints_sent = link.setpoints_sent();
+  result.program_uploads = link.program_uploads();
   if (!result.records.empty()) {
     result.final_actual_pose = result.records.back().actual_pose;
     result.final_target_pose = result.records.back().target_pose;

@@ -156,7 +156,12 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   control.q = robot_.q;
   control.tcp = tcp;
   control.tcp_twist = twist_of(robot_.tcp_twist);
-  if (mapped.just_engaged) guard_.reset();
+  if (mapped.just_engaged) {
+    guard_.reset();
+    // The program transport starts its program here (only when it does not run): a restarted
+    // or stopped controller moves again only once the operator engages again.
+    (void)link_->engage();
+  }
   const ControlOutput out = controller_->step(control);
   result.correction = out.correction;
   rec.correction = out.correction;

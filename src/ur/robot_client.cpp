@@ -278,6 +278,7 @@ struct RobotClient::Impl {
   RtdeDataPackage setpoint_package{};
   std::array<std::uint8_t, 256> setpoint_bytes{};
   std::int32_t next_sequence{1};
+  std::int64_t last_upload_ns{0};  // engage(): when it last uploaded
 
   // ---- I/O thread ------------------------------------------------------------------------------
 
@@ -900,6 +901,21 @@ SendResult RobotClient::upload_program() noexcept {
     return {SendStatus::invalid_command, {"transport", "is not program: there is no program to upload"}, 0};
   const SendResult result = send_script(d.program_script);
   if (result.ok()) d.program_uploads.fetch_add(1, std::memory_order_relaxed);
+  return result;
+}
+
+SendResult RobotClient::engage() noexcept {
+  Impl& d = *impl_;
+  if (!d.program) return {SendStatus::sent, {}, 0};
+  RobotState newest;
+  if (d.box.read(newest) == 0 || !d.has_state.load(std::memory_order_acquire)) {
+    return {SendStatus::not_connected, {}, 0};
+  }
+  if (program_ready(newest)) return {SendStatus::sent, {}, 0};
+  const std::int64_t now = runtime::steady_now_ns();
+  if (d.last_upload_ns != 0 && now - d.last_upload_ns < runtime::s_to_ns(1.0)) return {SendStatus::sent, {}, 0};
+  const SendResult result = upload_program();
+  if (result.ok()) d.last_upload_ns = now;
   return result;
 }
 

@@ -24,7 +24,8 @@ struct MotionRun {
 };
 
 MotionRun run_motion(const std::string& motion, teleop::ControllerKind controller,
-                     const device::ScriptedTiming& timing = {}, double settle_s = 2.0) {
+                     const device::ScriptedTiming& timing = {}, double settle_s = 2.0,
+                     ur::Transport transport = ur::Transport::scripts) {
   auto profile = device::make_profile(motion);
   MotionRun run;
   run.motion_duration_s = profile->duration_s();
@@ -34,16 +35,25 @@ MotionRun run_motion(const std::string& motion, teleop::ControllerKind controlle
   config.teleop.mapping.clutch_buttons = 0;
   config.teleop.controller = controller;
   config.duration_s = run.motion_duration_s + settle_s;
+  config.transport = transport;
   run.result = run_virtual(op, config);
   return run;
 }
 
 double speed(const std::array<double, 6>& twist) { return std::hypot(twist[0], twist[1], twist[2]); }
 
-TEST(Acceptance, FeedbackEndsOnTheTargetWithoutStopsOrExcessAcceleration) {
+// The feedback controller's acceptance holds over both transports: a script per command, and
+// set-points to the control program through the simulated RTDE registers.
+class AcceptanceOverTransport : public ::testing::TestWithParam<ur::Transport> {};
+
+TEST_P(AcceptanceOverTransport, FeedbackEndsOnTheTargetWithoutStopsOrExcessAcceleration) {
   for (const char* motion : kMotions) {
     SCOPED_TRACE(motion);
-    const MotionRun run = run_motion(motion, teleop::ControllerKind::feedback);
+    const MotionRun run = run_motion(motion, teleop::ControllerKind::feedback, {}, 2.0, GetParam());
+    if (GetParam() == ur::Transport::program) {
+      EXPECT_EQ(run.result.program_uploads, 1U);  // one program for the whole run
+      EXPECT_GT(run.result.setpoints_sent, run.result.records.size() / 2);
+    }
     const auto& s = run.result.summary;
     EXPECT_LT(s.final_error_mm, 0.1);
     EXPECT_LT(s.final_error_rad, 0.002);
@@ -124,7 +134,8 @@ struct FaultRun {
   }
 };
 
-FaultRun run_with_fault(const VirtualFaults& faults, const std::string& clutch) {
+FaultRun run_with_fault(const VirtualFaults& faults, const std::string& clutch,
+                        ur::Transport transport = ur::Transport::scripts) {
   device::ParamList params;
   auto profile = device::make_profile("random,seed=5,duration=12");
   device::ScriptedOperator op(std::move(profile), {}, device::parse_button_intervals("clutch", clutch));
@@ -133,6 +144,7 @@ FaultRun run_with_fault(const VirtualFaults& faults, const std::string& clutch) 
   config.teleop.controller = teleop::ControllerKind::feedback;
   config.duration_s = 12.0;
   config.faults = faults;
+  config.transport = transport;
   return {run_virtual(op, config)};
 }
 
@@ -141,11 +153,11 @@ constexpr auto kStaleRobot = static_cast<std::uint8_t>(teleop::SupervisorState::
 constexpr auto kNotReady = static_cast<std::uint8_t>(teleop::SupervisorState::robot_not_ready);
 constexpr auto kTeleoperating = static_cast<std::uint8_t>(teleop::SupervisorState::teleoperating);
 
-TEST(Acceptance, StaleDeviceStopsTheArm) {
+TEST_P(AcceptanceOverTransport, StaleDeviceStopsTheArm) {
   VirtualFaults faults;
   faults.device_stall_at_s = 4.0;
   faults.device_resume_at_s = 5.0;
-  const FaultRun run = run_with_fault(faults, "0-6+7-12");
+  const FaultRun run = run_with_fault(faults, "0-6+7-12", GetParam());
   EXPECT_EQ(run.state_at(4.01), kStaleDevice);
   EXPECT_LT(run.speed_at(4.9), 1e-6);          // stopped
   EXPECT_EQ(run.state_at(5.5), kStaleDevice);  // device back, clutch still held: still stopped
@@ -153,22 +165,27 @@ TEST(Acceptance, StaleDeviceStopsTheArm) {
   EXPECT_EQ(run.state_at(7.5), kTeleoperating);  // re-engaged
 }
 
-TEST(Acceptance, RobotDisconnectStopsAndResumesOnlyAfterReengage) {
+TEST_P(AcceptanceOverTransport, RobotDisconnectStopsAndResumesOnlyAfterReengage) {
   VirtualFaults faults;
   faults.disconnect_at_s = 3.0;
   faults.reconnect_at_s = 4.0;
-  const FaultRun run = run_with_fault(faults, "0-6+7-12");
+  const FaultRun run = run_with_fault(faults, "0-6+7-12", GetParam());
   EXPECT_EQ(run.state_at(3.01), kStaleRobot);
   EXPECT_EQ(run.state_at(5.0), kStaleRobot);  // reconnected, but the operator has not re-engaged
-  EXPECT_LT(run.speed_at(5.0), 1e-6);         // speedl's t ran out: the arm stopped by itself
+  // Scripts: speedl's t ran out. Program: no fresh set-point, so the program stopped the arm.
+  EXPECT_LT(run.speed_at(5.0), 1e-6);
   EXPECT_EQ(run.state_at(7.5), kTeleoperating);
+  EXPECT_GT(run.speed_at(8.0), 1e-4);  // and the arm follows again
+  if (GetParam() == ur::Transport::program) {
+    EXPECT_EQ(run.result.program_uploads, 2U);  // the program ended with the stream: uploaded on re-engage
+  }
 }
 
-TEST(Acceptance, ProtectiveStopPausesTeleoperation) {
+TEST_P(AcceptanceOverTransport, ProtectiveStopPausesTeleoperation) {
   VirtualFaults faults;
   faults.protective_stop_at_s = 3.0;
   faults.unlock_at_s = 4.0;
-  const FaultRun run = run_with_fault(faults, "0-6+7-12");
+  const FaultRun run = run_with_fault(faults, "0-6+7-12", GetParam());
   EXPECT_EQ(run.state_at(3.05), kNotReady);
   EXPECT_LT(run.speed_at(3.5), 1e-6);
   EXPECT_EQ(run.state_at(5.0), kNotReady);
@@ -176,14 +193,21 @@ TEST(Acceptance, ProtectiveStopPausesTeleoperation) {
   EXPECT_GE(run.result.protective_stops, 1U);
 }
 
-TEST(Acceptance, DeterministicForAGivenSeed) {
-  const MotionRun a = run_motion("random,seed=9", teleop::ControllerKind::feedback);
-  const MotionRun b = run_motion("random,seed=9", teleop::ControllerKind::feedback);
+TEST_P(AcceptanceOverTransport, DeterministicForAGivenSeed) {
+  const MotionRun a = run_motion("random,seed=9", teleop::ControllerKind::feedback, {}, 2.0, GetParam());
+  const MotionRun b = run_motion("random,seed=9", teleop::ControllerKind::feedback, {}, 2.0, GetParam());
   ASSERT_EQ(a.result.records.size(), b.result.records.size());
   for (std::size_t i = 0; i < a.result.records.size(); ++i) {
     ASSERT_EQ(a.result.records[i].actual_pose, b.result.records[i].actual_pose) << i;
   }
 }
+
+std::string acceptance_transport_name(const ::testing::TestParamInfo<ur::Transport>& info) {
+  return std::string(ur::to_string(info.param));
+}
+
+INSTANTIATE_TEST_SUITE_P(Transports, AcceptanceOverTransport,
+                         ::testing::Values(ur::Transport::scripts, ur::Transport::program), acceptance_transport_name);
 
 }  // namespace
 }  // namespace urteleop::experiments

@@ -48,9 +48,16 @@ class RecordingLink final : public ur::RobotLink {
     r.status = ur::SendStatus::sent;
     return r;
   }
+  ur::SendResult engage() noexcept override {
+    ++engages;
+    ur::SendResult r;
+    r.status = ur::SendStatus::sent;
+    return r;
+  }
   ur::RobotState state;
   bool fresh{true};
   std::vector<ur::Command> sent;
+  int engages{0};  // engage() calls: one per engagement
 };
 
 }  // namespace urteleop::teleop::testing

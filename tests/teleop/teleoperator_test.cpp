@@ -93,6 +93,17 @@ TEST_F(TeleoperatorFixture, ClutchReleaseStopsTheArmOnce) {
   EXPECT_TRUE(is_stop(link.sent[0]));
 }
 
+TEST_F(TeleoperatorFixture, TheLinkIsEngagedOncePerEngagementAndNeverWhileIdle) {
+  Teleoperator teleop(link, ur10(), config);
+  run(teleop, 3, 0);  // clutch open: idle
+  EXPECT_EQ(link.engages, 0);
+  run(teleop, 5);  // engaged: once, not per cycle
+  EXPECT_EQ(link.engages, 1);
+  run(teleop, 2, 0);
+  run(teleop, 5);  // engaged again: the program transport restarts its program here if needed
+  EXPECT_EQ(link.engages, 2);
+}
+
 TEST_F(TeleoperatorFixture, StaleDeviceStopsWithinOneCycleAndWaitsForReengage) {
   Teleoperator teleop(link, ur10(), config);
   run(teleop, 5);

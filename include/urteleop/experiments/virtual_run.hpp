@@ -7,6 +7,7 @@
 #include "urteleop/sim/server/sim_controller.hpp"
 #include "urteleop/telemetry/run_statistics.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
+#include "urteleop/ur/robot_client.hpp"
 
 #include <cstdint>
 #include <functional>
@@ -34,6 +35,10 @@ struct VirtualRunConfig {
   sim::SimControllerConfig robot{};     // model, series, initial joints, lag, noise
   teleop::TeleoperatorConfig teleop{};  // period, mapping, controller
   double duration_s{10.0};              // control time; the operator source decides its motion
+  /// How commands reach the simulated controller (ur::Transport): one script per command, or
+  /// set-points to urteleop's control program through the RTDE input registers.
+  ur::Transport transport{ur::Transport::scripts};
+  ur::ControlProgramConfig program{};
   VirtualFaults faults{};
   /// Makes the Teleoperator's controller (a custom one); empty: the built-in one that
   /// teleop.controller names.
@@ -46,7 +51,9 @@ struct VirtualRunResult {
   std::vector<telemetry::CycleRecord> records;  // one per control cycle
   telemetry::RunSummary summary;
   std::uint64_t protective_stops{0};
-  std::uint64_t scripts_sent{0};
+  std::uint64_t scripts_sent{0};    // scripts: one per command; program: the uploads
+  std::uint64_t setpoints_sent{0};  // program transport: set-points written to the registers
+  std::uint64_t program_uploads{0};
   teleop::SupervisorState final_state{teleop::SupervisorState::waiting_for_robot};
   math::UrPoseVector final_actual_pose{};
   math::UrPoseVector final_target_pose{};

@@ -125,6 +125,9 @@ class RobotClient final : public RobotLink {
   // RobotLink
   bool latest(RobotState& out) const noexcept override;
   SendResult send(const Command& command) noexcept override;
+  /// Program transport: upload_program() unless the program runs or an upload is under a second
+  /// old; scripts: nothing.
+  SendResult engage() noexcept override;
 
   /// Writes raw script text (a whole program, say) without blocking, as send() does. The text
   /// must fit the pending buffer (kMaxScriptBytes) when the socket does not take it at once.

@@ -41,6 +41,13 @@ class RobotLink {
   /// the newest state if there ever was one (out.sequence != 0), else it is left alone.
   virtual bool latest(RobotState& out) const noexcept = 0;
 
+  /// Called by the control cycle when the operator engages, and again on every re-engagement
+  /// (after a fault, a reconnect, a stop). A link whose commands need something running on the
+  /// controller (the program transport) starts it here when it does not run: non-blocking, and
+  /// the program may take a few controller cycles to report ready (send() answers
+  /// program_not_running until then). Links that need nothing (scripts) do nothing.
+  virtual SendResult engage() noexcept { return {SendStatus::sent, {}, 0}; }
+
   /// Formats `command` (scripts) or encodes it as a set-point (program transport) and writes it
   /// without blocking. Call from one thread only.
   virtual SendResult send(const Command& command) noexcept = 0;
