@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <memory>
@@ -72,6 +73,8 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   SessionReport report;
   report.controller = std::string(teleop::to_string(config.teleop.controller));
   report.device = config.device;
+  report.transport = teleop::session_transport(config);
+  const bool program = report.transport == ur::Transport::program;
 
   // The device first: a bad spec is the user's to fix (exit 2), before anything starts.
   std::unique_ptr<device::InputDevice> device;
@@ -91,6 +94,14 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   client_config.state_interface = config.robot.state_interface;
   client_config.controller_period_s = series.cycle_s;
   client_config.rtde_frequency_hz = series.rtde_frequency_hz;
+  if (program) {
+    // Set-points go to RTDE input registers; the state comes on the same connection, at the
+    // controller's own rate (each package is one cycle of the program).
+    client_config.transport = ur::Transport::program;
+    client_config.program = config.robot.program;
+    client_config.state_interface = ur::StateInterface::rtde;
+    client_config.rtde_frequency_hz = 1.0 / series.cycle_s;
+  }
   if (setup.sim.use_sim) {
     sim::ServerConfig sc;
     sc.host = "127.0.0.1";
@@ -102,7 +113,8 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
     server = std::make_unique<sim::SimServer>(sc);
     server->start();
     client_config.host = "127.0.0.1";
-    client_config.script_port = server->port(sim::ServerPort::secondary);
+    // The program is uploaded on the primary port, where the controller reports its errors.
+    client_config.script_port = server->port(program ? sim::ServerPort::primary : sim::ServerPort::secondary);
     client_config.realtime_port = server->port(sim::ServerPort::realtime);
     client_config.rtde_port = server->port(sim::ServerPort::rtde);
     report.robot = "simulator (" + std::string(model.name) + ", " + std::string(series.name) + ") at " +
@@ -140,11 +152,18 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   rc.log_path = config.log_path;
   rc.fifo_priority = config.fifo_priority;
   rc.robot_timeout_s = config.robot.state_timeout_s;
+  if (program) {
+    // One control cycle per state package: the controller's period, on the controller's clock.
+    rc.teleop.period_s = series.cycle_s;
+    rc.synchronise_to_robot = true;
+  }
 
   const bool live = output.live_status && !output.quiet && ::isatty(STDERR_FILENO) != 0;
   if (!output.quiet) {
-    std::fprintf(stderr, "teleoperating: %s controller at %.0f Hz, device %s%s\n", report.controller.c_str(),
-                 config.rate_hz(), config.device.c_str(),
+    std::fprintf(stderr, "teleoperating: %s controller at %.0f Hz over %s, device %s%s\n", report.controller.c_str(),
+                 1.0 / rc.teleop.period_s,
+                 program ? "the program transport (synchronised to the controller)" : "the script transport",
+                 config.device.c_str(),
                  config.duration_s > 0 ? (", for " + fixed(config.duration_s, 0) + " s").c_str() : " (Ctrl-C stops)");
   }
   const auto on_status = [&](const teleop::StatusSnapshot& s) {
@@ -160,7 +179,14 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
         held);
     std::fflush(stderr);
   };
+  ur::RobotState first_state;
+  (void)client.latest(first_state);
   report.result = teleop::run_realtime(*device, client, kin, rc, stop_requested, on_status);
+  ur::RobotState last_state;
+  if (client.latest(last_state) && first_state.sequence != 0) {
+    report.robot_cycles = static_cast<std::uint64_t>(
+        std::llround((last_state.controller_time_s - first_state.controller_time_s) / series.cycle_s));
+  }
   if (live) std::fprintf(stderr, "\n");
   if (report.result.robot_lost) {
     // Said at once, before anything is shut down: the one line an operator must not miss.
@@ -239,6 +265,25 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["limited_cycles"] = limited_cycles(s);
   if (!report.result.implausible_reason.empty()) j["implausible_state"] = report.result.implausible_reason;
   j["scheduling"] = report.result.scheduling;
+  j["transport"] = std::string(ur::to_string(report.transport));
+  j["robot_cycles"] = report.robot_cycles;
+  // The program's echo: only the program transport has one (null for scripts).
+  const teleop::SetpointEchoFigures& p = report.result.program;
+  const auto timing = [&](const runtime::TimingSummary& t) -> nlohmann::json {
+    if (t.count == 0) return nullptr;
+    return {{"p50", us(t.p50_s)}, {"p99", us(t.p99_s)}, {"max", us(t.max_s)}};
+  };
+  if (report.result.synchronised) {
+    j["program_cycles"] = p.robot_cycles;
+    j["robot_cycles_without_setpoint"] = p.robot_cycles_without_setpoint;
+    j["setpoint_age_us"] = timing(p.setpoint_age);
+    j["device_to_robot_latency_us"] = timing(p.device_to_robot);
+  } else {
+    j["program_cycles"] = nullptr;
+    j["robot_cycles_without_setpoint"] = nullptr;
+    j["setpoint_age_us"] = nullptr;
+    j["device_to_robot_latency_us"] = nullptr;
+  }
   if (!report.robot_lost.empty()) j["robot_lost"] = report.robot_lost;
   if (!report.result.log_path.empty()) j["log"] = report.result.log_path;
   return j;

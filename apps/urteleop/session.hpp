@@ -26,6 +26,8 @@ struct SessionReport {
   std::string device;
   std::string robot;       // "sim (ur10, cb3) at 127.0.0.1:40123" or the host
   std::string robot_lost;  // "lost the robot at HOST:PORT: connection closed after 12.3 s"; empty if not
+  ur::Transport transport{ur::Transport::scripts};
+  std::uint64_t robot_cycles{0};  // controller cycles the run spanned (its clock), either transport
 };
 
 /// Runs the session `setup` describes (on the embedded simulator when setup.sim.use_sim) until

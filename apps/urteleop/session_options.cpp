@@ -33,6 +33,10 @@ void add_session_options(CLI::App& app, SessionOptions& o, bool robot_options) {
   app.add_option("--duration", o.duration_s, "seconds to run, up to 1e6 (0: until Ctrl-C)")
       ->check(number_in(teleop::kDurationRange));
   app.add_option("--log", o.log, "write per-cycle telemetry to this CSV file (columns: docs/TELEMETRY.md)");
+  app.add_option("--transport", o.transport,
+                 "how commands reach the arm: program (one uploaded program fed set-points over RTDE, the default) "
+                 "or scripts (one script per command, the paper's method and the paper controllers' default)")
+      ->check(CLI::IsMember({"program", "scripts"}));
   app.add_flag("--json", o.json, "print the summary as JSON on stdout");
 }
 
@@ -63,6 +67,10 @@ SessionSetup resolve_session(const SessionOptions& o, SessionSetup base) {
   if (o.rate_hz) c.teleop.period_s = 1.0 / *o.rate_hz;
   if (o.duration_s) c.duration_s = *o.duration_s;
   if (!o.log.empty()) c.log_path = o.log;
+  if (!o.transport.empty()) c.robot.transport = ur::parse_transport(o.transport);
+  if (const auto conflict = teleop::transport_conflict(c)) {
+    throw UsageError(o.transport.empty() ? *conflict : "--transport: " + *conflict);
+  }
   try {
     device::check_device_spec(device::parse_device_spec(c.device));
   } catch (const device::SpecError& e) {

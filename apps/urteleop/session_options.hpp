@@ -19,6 +19,7 @@ struct SessionOptions {
   std::optional<double> rate_hz;
   std::optional<double> duration_s;
   std::string log;
+  std::string transport;  // "program" | "scripts"; empty: the config's (or the controller's default)
   bool json{false};
 };
 

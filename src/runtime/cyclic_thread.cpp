@@ -90,8 +90,48 @@ void CyclicThread::apply_scheduling() noexcept {
   scheduling_.store(error == 0 ? Scheduling::fifo : Scheduling::fifo_refused, std::memory_order_release);
 }
 
+// The loop driven by config_.wake_on: one cycle per event, or at the deadline without one.
+void CyclicThread::event_loop() noexcept {
+  const std::int64_t period = config_.period_ns;
+  std::int64_t deadline = steady_now_ns() + period + config_.event_slack_ns;
+  std::uint64_t missed = 0;
+  std::uint64_t index = 0;
+  while (!stop_requested_.load(std::memory_order_acquire)) {
+    bool event = false;
+    for (std::int64_t now = steady_now_ns(); now < deadline && !stop_requested_.load(std::memory_order_acquire);
+         now = steady_now_ns()) {
+      if (config_.wake_on(std::min(deadline, now + kStopSliceNs))) {
+        event = true;
+        break;
+      }
+    }
+    if (stop_requested_.load(std::memory_order_acquire)) break;
+    const std::int64_t start = steady_now_ns();
+    if (!event) {
+      missed = 1;  // the watchdog ran this cycle: the event was late
+      overruns_.fetch_add(1, std::memory_order_relaxed);
+      missed_.fetch_add(1, std::memory_order_relaxed);
+      wake_latency_.record_ns(start - deadline);
+    }
+    const CycleInfo info{index, event ? start : deadline, start, period, missed};
+    missed = 0;
+    const CycleControl control = cycle_(info);
+    const std::int64_t end = steady_now_ns();
+    cycle_time_.record_ns(end - start);
+    ++index;
+    cycles_.store(index, std::memory_order_relaxed);
+    deadline = start + period + config_.event_slack_ns;
+    if (control == CycleControl::stop) break;
+  }
+  running_.store(false, std::memory_order_release);
+}
+
 void CyclicThread::loop() noexcept {
   apply_scheduling();
+  if (config_.wake_on) {
+    event_loop();
+    return;
+  }
   const std::int64_t period = config_.period_ns;
   std::int64_t deadline = steady_now_ns() + period;
   std::uint64_t missed = 0;

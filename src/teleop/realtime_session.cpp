@@ -29,6 +29,11 @@ class SendTimingLink final : public ur::RobotLink {
     returned_ns_ = runtime::steady_now_ns();
     return result;
   }
+  ur::SendResult engage() noexcept override { return link_->engage(); }
+  std::uint64_t wait_for_state_after(std::uint64_t sequence, std::int64_t deadline_ns) const noexcept override {
+    return link_->wait_for_state_after(sequence, deadline_ns);
+  }
+  std::int32_t last_setpoint_sequence() const noexcept override { return link_->last_setpoint_sequence(); }
   std::int64_t last_send_returned_ns() const noexcept { return returned_ns_; }
   std::int64_t last_fresh_ns() const noexcept { return fresh_ns_; }
 
@@ -61,6 +66,17 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
   thread_config.name = "urteleop-control";
   thread_config.period_ns = runtime::s_to_ns(config.teleop.period_s);
   thread_config.fifo_priority = config.fifo_priority;
+  std::uint64_t robot_sequence_seen = 0;  // control thread only
+  SetpointEcho echo;                      // control thread only
+  if (config.synchronise_to_robot) {
+    thread_config.wake_on = [&timed_link, &robot_sequence_seen](std::int64_t deadline_ns) noexcept {
+      const std::uint64_t newest = timed_link.wait_for_state_after(robot_sequence_seen, deadline_ns);
+      const bool arrived = newest > robot_sequence_seen;
+      robot_sequence_seen = newest;
+      return arrived;
+    };
+    thread_config.event_slack_ns = thread_config.period_ns / 2;
+  }
   runtime::CyclicThread thread(thread_config);
 
   const std::int64_t end_ns = config.duration_s > 0.0 ? start_ns + runtime::s_to_ns(config.duration_s) : INT64_MAX;
@@ -83,6 +99,16 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     // one's stopl was caused by the silence, not by the sample.
     if (result.sent && result.send_status == ur::SendStatus::sent && input.status == device::ReadStatus::fresh) {
       statistics.add_sample_to_send_ns(timed_link.last_send_returned_ns() - input.sample.produced_ns);
+    }
+    if (config.synchronise_to_robot) {
+      if (result.sent && ur::SendResult{result.send_status}.ok()) {
+        const bool from_sample = input.status == device::ReadStatus::fresh;
+        echo.sent(timed_link.last_setpoint_sequence(), timed_link.last_send_returned_ns(),
+                  from_sample ? input.sample.produced_ns : 0);
+      }
+      ur::RobotState newest;
+      (void)timed_link.latest(newest);
+      echo.state(newest);
     }
     result.record.cycle_time_s = runtime::ns_to_s(done_ns - info.now_ns);
     statistics.add(result.record, result.state == SupervisorState::teleoperating);
@@ -144,6 +170,8 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
   result.scheduling = runtime::to_string(thread.scheduling());
   if (const char* why = teleop.last_implausible_reason()) result.implausible_reason = why;
   result.robot_lost = robot_lost.load(std::memory_order_relaxed);
+  result.synchronised = config.synchronise_to_robot;
+  if (config.synchronise_to_robot) result.program = echo.figures();
   result.last_fresh_state_s = runtime::ns_to_s(timed_link.last_fresh_ns() - start_ns);
   return result;
 }

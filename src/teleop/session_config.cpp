@@ -19,8 +19,9 @@ using config::YamlReader;
 
 void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c,
                 std::span<const std::string_view> keys_read_elsewhere) {
-  std::vector<std::string_view> known{"model",         "series",    "tcp_offset", "host",           "script_port",
-                                      "realtime_port", "rtde_port", "interface",  "state_timeout_s"};
+  std::vector<std::string_view> known{"model",           "series",        "tcp_offset", "host",
+                                      "script_port",     "realtime_port", "rtde_port",  "interface",
+                                      "state_timeout_s", "transport",     "program"};
   known.insert(known.end(), keys_read_elsewhere.begin(), keys_read_elsewhere.end());
   r.expect_keys(n, "robot", std::span<const std::string_view>(known));
   if (n["model"]) {
@@ -48,6 +49,30 @@ void read_robot(const YamlReader& r, const YAML::Node& n, SessionConfig& c,
   }
   if (n["state_timeout_s"]) {
     c.robot.state_timeout_s = r.in_range(n["state_timeout_s"], "robot.state_timeout_s", kStateTimeoutRange);
+  }
+  if (n["transport"]) {
+    c.robot.transport = ur::parse_transport(r.choice(n["transport"], "robot.transport", {"program", "scripts"}));
+  }
+  if (const YAML::Node p = n["program"]) {
+    r.expect_keys(
+        p, "robot.program",
+        {"register_base", "extrapolate_cycles", "stop_linear_acceleration", "stop_joint_acceleration", "watchdog_hz"});
+    ur::ControlProgramConfig& pc = c.robot.program;
+    if (p["register_base"]) {
+      pc.register_base = static_cast<int>(r.integer(p["register_base"], "robot.program.register_base", 0,
+                                                    ur::kRegisterLast + 1 - ur::kProgramFloatRegisterSpan));
+    }
+    if (p["extrapolate_cycles"]) {
+      pc.extrapolate_cycles =
+          static_cast<int>(r.integer(p["extrapolate_cycles"], "robot.program.extrapolate_cycles", 0, 100));
+    }
+    if (p["stop_linear_acceleration"]) {
+      pc.stop_linear_m_s2 = r.positive(p["stop_linear_acceleration"], "robot.program.stop_linear_acceleration");
+    }
+    if (p["stop_joint_acceleration"]) {
+      pc.stop_joint_rad_s2 = r.positive(p["stop_joint_acceleration"], "robot.program.stop_joint_acceleration");
+    }
+    if (p["watchdog_hz"]) pc.watchdog_min_hz = r.positive(p["watchdog_hz"], "robot.program.watchdog_hz");
   }
 }
 
@@ -228,6 +253,30 @@ SessionConfig load_session_config(const std::filesystem::path& path, SessionConf
                                   std::span<const std::string_view> robot_keys_read_elsewhere) {
   return parse_session_config(config::YamlReader::read_file(path), path.string(), std::move(base),
                               robot_keys_read_elsewhere);
+}
+
+ur::Transport session_transport(const SessionConfig& config) noexcept {
+  if (config.robot.transport) return *config.robot.transport;
+  switch (config.teleop.controller) {
+    case ControllerKind::paper:
+    case ControllerKind::paper_speedl_only:
+    case ControllerKind::joint:
+      return ur::Transport::scripts;  // the paper's method, kept for reproducing it
+    case ControllerKind::feedback:
+    case ControllerKind::servo:
+      break;
+  }
+  return ur::Transport::program;
+}
+
+std::optional<std::string> transport_conflict(const SessionConfig& config) {
+  if (session_transport(config) != ur::Transport::program) return std::nullopt;
+  const ControllerKind kind = config.teleop.controller;
+  if (kind == ControllerKind::paper || kind == ControllerKind::joint) {
+    return "robot.transport: program does not stream the " + std::string(to_string(kind)) +
+           " controller's movel/movej corrections; use robot.transport: scripts";
+  }
+  return std::nullopt;
 }
 
 }  // namespace urteleop::teleop

@@ -2,7 +2,18 @@
 
 #include "urteleop/ur/robot_client.hpp"
 
+#include "urteleop/runtime/clock.hpp"
+
+#include <time.h>
+#include <cerrno>
+
 namespace urteleop::ur {
+
+std::uint64_t RobotLink::wait_for_state_after(std::uint64_t sequence, std::int64_t deadline_ns) const noexcept {
+  const timespec wake_at = runtime::to_timespec(deadline_ns);
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake_at, nullptr) == EINTR) {}
+  return sequence;
+}
 
 void fill_from_realtime(const RealtimeState& packet, RobotState& out) noexcept {
   out.q = packet.q_actual;

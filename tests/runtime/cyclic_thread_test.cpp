@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <time.h>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
@@ -239,6 +241,41 @@ TEST(VirtualCycles, StopsWhenTheCycleSaysSo) {
   });
   EXPECT_EQ(ran, 7U);
   EXPECT_EQ(clock.now_ns(), 70);
+}
+
+TEST(CyclicThread, AWakeSourceRunsOneCyclePerEventAndTheDeadlineWhenOneIsLate) {
+  CyclicThreadConfig config;
+  config.name = "test-events";
+  config.period_ns = 2'000'000;
+  config.event_slack_ns = 1'000'000;
+  std::atomic<int> events_left{20};
+  config.wake_on = [&events_left](std::int64_t deadline_ns) {
+    if (events_left.load() > 0) {
+      events_left.fetch_sub(1);
+      return true;  // an event at once
+    }
+    const timespec until = to_timespec(deadline_ns);
+    while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &until, nullptr) == EINTR) {}
+    return false;  // none before the deadline
+  };
+  CyclicThread thread(config);
+  std::vector<CycleInfo> seen;
+  seen.reserve(32);
+  thread.start([&seen](const CycleInfo& info) noexcept {
+    seen.push_back(info);
+    return seen.size() < 25 ? CycleControl::keep_running : CycleControl::stop;
+  });
+  while (thread.running()) std::this_thread::sleep_for(1ms);
+  thread.stop();
+  ASSERT_EQ(seen.size(), 25U);
+  for (std::size_t i = 0; i < 20; ++i) EXPECT_EQ(seen[i].missed_before, 0U) << i;
+  for (std::size_t i = 20; i < 25; ++i) {
+    EXPECT_EQ(seen[i].missed_before, 1U) << i;
+    // The watchdog cycle comes no earlier than period + slack after the previous cycle started.
+    EXPECT_GE(seen[i].now_ns - seen[i - 1].now_ns, config.period_ns + config.event_slack_ns) << i;
+  }
+  EXPECT_EQ(thread.missed_deadlines(), 5U);
+  EXPECT_EQ(thread.cycles(), 25U);
 }
 
 }  // namespace

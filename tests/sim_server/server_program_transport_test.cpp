@@ -7,6 +7,7 @@
 
 #include "server_test_client.hpp"
 
+#include "urteleop/runtime/clock.hpp"
 #include "urteleop/ur/control_program.hpp"
 #include "urteleop/ur/robot_client.hpp"
 
@@ -270,6 +271,24 @@ TEST_P(ProgramTransport, ARestartedSimulatorGetsNoMotionUntilTheProgramIsUploade
   ASSERT_TRUE(streamer.next_state());
   EXPECT_GT(streamer.state.q[0], q_before[0] + 0.01);
   EXPECT_EQ(client.status().program_uploads, 2U);
+  client.stop();
+}
+
+TEST_P(ProgramTransport, AControlThreadCanWaitForTheNextStatePackageWithADeadline) {
+  SimServer server{loopback_config(GetParam())};
+  server.start();
+  ur::RobotClient client{program_client_config(server)};
+  client.start();
+  ASSERT_TRUE(client.wait_for_state(std::chrono::seconds(10)));
+  ur::RobotState s;
+  ASSERT_TRUE(client.latest(s));
+  const std::int64_t far = runtime::steady_now_ns() + runtime::s_to_ns(5.0);
+  EXPECT_GT(client.wait_for_state_after(s.sequence, far), s.sequence);  // the next package wakes it
+  // Nothing newer than a sequence far ahead: it returns at the deadline, not before.
+  const std::int64_t start = runtime::steady_now_ns();
+  const std::int64_t deadline = start + 20'000'000;
+  EXPECT_LE(client.wait_for_state_after(s.sequence + 1'000'000, deadline), s.sequence + 1'000'000);
+  EXPECT_GE(runtime::steady_now_ns(), deadline);
   client.stop();
 }
 

@@ -124,5 +124,44 @@ TEST(SessionConfig, JointLimitsAndTheSpeedHeadroomHaveRanges) {
   EXPECT_EQ(c.teleop.mapping.limits.joint_acceleration_radps2, 4.0);
 }
 
+TEST(SessionConfig, TransportDefaultsToTheProgramExceptForThePapersControllers) {
+  EXPECT_EQ(session_transport(parse_session_config("control:\n  controller: feedback\n", "x")), ur::Transport::program);
+  EXPECT_EQ(session_transport(parse_session_config("control:\n  controller: servo\n", "x")), ur::Transport::program);
+  for (const char* paper : {"paper", "paper-speedl-only", "joint"}) {
+    const SessionConfig c = parse_session_config(std::string("control:\n  controller: ") + paper + "\n", "x");
+    EXPECT_EQ(session_transport(c), ur::Transport::scripts) << paper;
+    EXPECT_FALSE(transport_conflict(c)) << paper;
+  }
+  const SessionConfig scripts =
+      parse_session_config("robot:\n  transport: scripts\ncontrol:\n  controller: feedback\n", "x");
+  EXPECT_EQ(session_transport(scripts), ur::Transport::scripts);
+  const SessionConfig speedl_only =
+      parse_session_config("robot:\n  transport: program\ncontrol:\n  controller: paper-speedl-only\n", "x");
+  EXPECT_EQ(session_transport(speedl_only), ur::Transport::program);
+  EXPECT_FALSE(transport_conflict(speedl_only));
+  // movel/movej corrections cannot be streamed as set-points.
+  const SessionConfig paper =
+      parse_session_config("robot:\n  transport: program\ncontrol:\n  controller: paper\n", "x");
+  ASSERT_TRUE(transport_conflict(paper));
+  EXPECT_NE(transport_conflict(paper)->find("robot.transport: scripts"), std::string::npos);
+}
+
+TEST(SessionConfig, TheProgramsKeysAreReadAndCheckedByName) {
+  const SessionConfig c = parse_session_config(
+      "robot:\n  program:\n    register_base: 30\n    extrapolate_cycles: 5\n    stop_linear_acceleration: 1.5\n"
+      "    stop_joint_acceleration: 3\n    watchdog_hz: 20\n",
+      "x");
+  EXPECT_EQ(c.robot.program.register_base, 30);
+  EXPECT_EQ(c.robot.program.extrapolate_cycles, 5);
+  EXPECT_DOUBLE_EQ(c.robot.program.stop_linear_m_s2, 1.5);
+  EXPECT_DOUBLE_EQ(c.robot.program.stop_joint_rad_s2, 3.0);
+  EXPECT_DOUBLE_EQ(c.robot.program.watchdog_min_hz, 20.0);
+  EXPECT_NE(error_of("robot:\n  transport: sockets\n").find("robot.transport"), std::string::npos);
+  EXPECT_NE(error_of("robot:\n  program:\n    register_base: 39\n").find("robot.program.register_base"),
+            std::string::npos);
+  EXPECT_NE(error_of("robot:\n  program:\n    watchdog_hz: 0\n").find("robot.program.watchdog_hz"), std::string::npos);
+  EXPECT_NE(error_of("robot:\n  program:\n    base: 24\n").find("base"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace urteleop::teleop

@@ -43,6 +43,13 @@ struct CyclicThreadConfig {
   std::int64_t period_ns{10'000'000};
   int fifo_priority{0};  // 1..99 asks for SCHED_FIFO; 0 keeps the default policy
   int cpu{-1};           // pin to this CPU when >= 0
+  /// Optional wake source: the loop then waits by calling it instead of sleeping, and a cycle
+  /// runs as soon as it returns true (an event, e.g. a robot state package, arrived before
+  /// `deadline_ns`). The deadline is `period_ns` + `event_slack_ns` after the previous cycle's
+  /// start: when no event came by then the cycle runs anyway (a local watchdog) and the deadline
+  /// counts as missed. Must not throw; it is called with deadlines at most 50 ms ahead.
+  std::function<bool(std::int64_t deadline_ns)> wake_on{};
+  std::int64_t event_slack_ns{0};
 };
 
 /// The scheduling the thread actually got.
@@ -101,6 +108,7 @@ class CyclicThread {
  private:
   void start_erased(std::function<CycleControl(const CycleInfo&)> cycle);
   void loop() noexcept;
+  void event_loop() noexcept;
   void apply_scheduling() noexcept;
 
   CyclicThreadConfig config_;

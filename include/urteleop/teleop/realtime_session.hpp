@@ -7,6 +7,7 @@
 #include "urteleop/device/input_device.hpp"
 #include "urteleop/runtime/latest_box.hpp"
 #include "urteleop/telemetry/run_statistics.hpp"
+#include "urteleop/teleop/setpoint_echo.hpp"
 #include "urteleop/teleop/teleoperator.hpp"
 
 #include <atomic>
@@ -38,6 +39,10 @@ struct RealtimeSessionConfig {
   std::string log_path{};  // CSV telemetry; empty: none
   int fifo_priority{0};
   double robot_timeout_s{0.0};  // no fresh robot state for this long ends the run (robot lost); 0: never
+  /// true: each cycle runs on the arrival of a robot state package (the controller's clock, via
+  /// RobotLink::wait_for_state_after), with a local deadline of 1.5 periods as the watchdog for
+  /// a late one (the program transport). false: a free-running timer at the period (scripts).
+  bool synchronise_to_robot{false};
 };
 
 struct RealtimeSessionResult {
@@ -48,6 +53,8 @@ struct RealtimeSessionResult {
   bool robot_lost{false};          // the run ended because the robot's state stopped coming
   double last_fresh_state_s{0.0};  // session time of the last fresh state (when robot_lost)
   std::string implausible_reason;  // why the last implausible robot state was refused; empty: none
+  bool synchronised{false};        // the cycles ran on the robot's state packages
+  SetpointEchoFigures program{};   // synchronised runs: the program's echo (robot cycles, ages)
 };
 
 /// Runs until the duration passed, `stop_requested` became true (noticed within about 0.1 s at

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -40,6 +41,10 @@ struct RobotEndpoint {
   std::uint16_t rtde_port{30004};
   ur::StateInterface state_interface{ur::StateInterface::realtime};  // robot.interface: realtime | rtde
   double state_timeout_s{0.5};  // no fresh state for this long: the robot is lost, the run ends
+  /// robot.transport: program | scripts; unset: program, except for the controllers that
+  /// reproduce the paper (paper, paper-speedl-only, joint), which stream scripts.
+  std::optional<ur::Transport> transport{};
+  ur::ControlProgramConfig program{};  // robot.program: the control program's registers and limits
 };
 
 struct SessionConfig {
@@ -55,6 +60,12 @@ struct SessionConfig {
 
   double rate_hz() const { return 1.0 / teleop.period_s; }
 };
+
+/// The transport a session uses (robot.transport, else the controller's default).
+ur::Transport session_transport(const SessionConfig& config) noexcept;
+/// Why the session's controller cannot run over its transport (movel/movej corrections are not
+/// streamed by the program); nullopt when it can.
+std::optional<std::string> transport_conflict(const SessionConfig& config);
 
 /// Reads `path` over `base`; keys absent keep base's values. Throws config::ConfigError naming
 /// file:line and key for unknown or repeated keys and bad values (the device spec included).

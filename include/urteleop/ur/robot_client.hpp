@@ -128,6 +128,9 @@ class RobotClient final : public RobotLink {
   /// Program transport: upload_program() unless the program runs or an upload is under a second
   /// old; scripts: nothing.
   SendResult engage() noexcept override;
+  /// Waits on a futex the I/O thread bumps with every state it publishes.
+  std::uint64_t wait_for_state_after(std::uint64_t sequence, std::int64_t deadline_ns) const noexcept override;
+  std::int32_t last_setpoint_sequence() const noexcept override;
 
   /// Writes raw script text (a whole program, say) without blocking, as send() does. The text
   /// must fit the pending buffer (kMaxScriptBytes) when the socket does not take it at once.

@@ -48,6 +48,16 @@ class RobotLink {
   /// program_not_running until then). Links that need nothing (scripts) do nothing.
   virtual SendResult engage() noexcept { return {SendStatus::sent, {}, 0}; }
 
+  /// Blocks the calling (control) thread until a state newer than `sequence` has arrived, or
+  /// CLOCK_MONOTONIC reaches `deadline_ns`. Returns the newest state's sequence: greater than
+  /// `sequence` when one arrived. No allocation, no lock: a control cycle can run on the
+  /// controller's clock this way. The default (a link with no stream to wait on) sleeps to the
+  /// deadline and returns `sequence`.
+  virtual std::uint64_t wait_for_state_after(std::uint64_t sequence, std::int64_t deadline_ns) const noexcept;
+
+  /// Program transport: the sequence number of the newest set-point sent (0: none, or scripts).
+  virtual std::int32_t last_setpoint_sequence() const noexcept { return 0; }
+
   /// Formats `command` (scripts) or encodes it as a set-point (program transport) and writes it
   /// without blocking. Call from one thread only.
   virtual SendResult send(const Command& command) noexcept = 0;
