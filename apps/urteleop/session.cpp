@@ -138,8 +138,11 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   }
   if (!have_state) {
     const ur::RobotClientStatus st = client.status();
-    throw std::runtime_error("no robot state from " + client_config.host + ":" +
-                             std::to_string(client_config.realtime_port) + " within 5 s" +
+    const std::uint16_t state_port = client_config.state_interface == ur::StateInterface::rtde
+                                         ? client_config.rtde_port
+                                         : client_config.realtime_port;
+    throw std::runtime_error("no robot state from " + client_config.host + ":" + std::to_string(state_port) +
+                             " within 5 s" +
                              (st.last_error_text().empty() ? "" : ": " + std::string(st.last_error_text())));
   }
 

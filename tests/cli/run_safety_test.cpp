@@ -57,9 +57,11 @@ struct SeparateSim {
     for (std::sregex_iterator m(process.out().begin(), process.out().end(), line), end; m != end; ++m) {
       ports[(*m)[1].str()] = (*m)[2].str();
     }
-    if (!ports.count("secondary") || !ports.count("realtime")) return false;
-    config = safety_temp_file(name, "robot:\n  host: 127.0.0.1\n  script_port: " + ports["secondary"] +
-                                        "\n  realtime_port: " + ports["realtime"] + "\n");
+    if (!ports.count("primary") || !ports.count("realtime") || !ports.count("rtde")) return false;
+    // The default (program) transport: state over RTDE, the program uploaded on the primary port.
+    config = safety_temp_file(name, "robot:\n  host: 127.0.0.1\n  script_port: " + ports["primary"] +
+                                        "\n  realtime_port: " + ports["realtime"] + "\n  rtde_port: " + ports["rtde"] +
+                                        "\n");
     return true;
   }
   ~SeparateSim() {
@@ -90,8 +92,7 @@ TEST(RunSafety, ALostRobotEndsTheRunAtOnceWithOneLineAndStatus1) {
   ASSERT_TRUE(status.has_value()) << "run still going 10 s after the robot went away: " << run.err();
   EXPECT_EQ(*status, 1) << run.err();
   EXPECT_LT(took_s, 3.0);
-  const std::string expected =
-      "run: lost the robot at 127.0.0.1:" + sim.ports["realtime"] + ": connection closed after ";
+  const std::string expected = "run: lost the robot at 127.0.0.1:" + sim.ports["rtde"] + ": connection closed after ";
   EXPECT_NE(run.err().find(expected), std::string::npos) << run.err();
   EXPECT_EQ(occurrences(run.err(), "lost the robot"), 1U) << run.err();
   EXPECT_NE(run.out().find("summary:"), std::string::npos) << run.out();
@@ -113,9 +114,8 @@ TEST(RunSafety, ASilentRobotIsLostAfterTheStateTimeout) {
   EXPECT_EQ(*status, 1) << run.err();
   EXPECT_GE(took_s, 0.4);  // the default state_timeout_s, 0.5 s, less scheduling noise
   EXPECT_LT(took_s, 3.0);
-  EXPECT_NE(
-      run.err().find("run: lost the robot at 127.0.0.1:" + sim.ports["realtime"] + ": no state for 0.50 s after "),
-      std::string::npos)
+  EXPECT_NE(run.err().find("run: lost the robot at 127.0.0.1:" + sim.ports["rtde"] + ": no state for 0.50 s after "),
+            std::string::npos)
       << run.err();
 }
 
