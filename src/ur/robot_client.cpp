@@ -550,6 +550,27 @@ struct RobotClient::Impl {
     return rtde_failure(why);
   }
 
+  // A setup reply as a recipe of `expected` variables; a refusal (id 0, NOT_FOUND, IN_USE, another
+  // count) fails the connection naming what was asked and answered, and gives nullopt.
+  std::optional<RtdeRecipe> accepted_recipe(Bytes packet, RtdeMessageType type, std::string_view asked,
+                                            std::size_t expected, std::size_t stream_offset) {
+    const bool inputs = type == RtdeMessageType::setup_inputs;
+    const auto reply = decode_setup_reply(packet, type, rtde_protocol);
+    if (!reply.ok()) {
+      (void)rtde_failure(inputs ? "setup inputs reply" : "setup outputs reply", reply.error(), stream_offset);
+      return std::nullopt;
+    }
+    const auto recipe = recipe_from_types(reply->recipe_id, reply->types);
+    // An output reply of protocol 1 carries no recipe id; an input reply always does (0: refused).
+    if ((!inputs || reply->recipe_id != 0) && recipe.ok() && recipe->count == expected) return *recipe;
+    Text why;
+    format_text(why, "RTDE %s recipe refused: asked for %.*s, controller answered %.*s", inputs ? "input" : "output",
+                static_cast<int>(asked.size()), asked.data(), static_cast<int>(reply->types.size()),
+                reply->types.data());
+    (void)rtde_failure(why);
+    return std::nullopt;
+  }
+
   // Handles one RTDE message; false when the connection was dropped.
   bool on_rtde_packet(Bytes packet, std::size_t stream_offset, std::int64_t received_ns) {
     const auto header = decode_rtde_header(packet);
@@ -588,17 +609,10 @@ struct RobotClient::Impl {
       }
       case RtdeMessageType::setup_outputs: {
         if (rtde_phase != RtdePhase::setup) break;
-        const auto reply = decode_setup_reply(packet, RtdeMessageType::setup_outputs, rtde_protocol);
-        if (!reply.ok()) return rtde_failure("setup outputs reply", reply.error(), stream_offset);
-        const auto recipe = recipe_from_types(reply->recipe_id, reply->types);
         const std::size_t expected = kRtdeOutputCount + (program ? kProgramOutputCount : 0);
-        if (!recipe.ok() || recipe->count != expected) {
-          Text why;
-          format_text(why, "RTDE output recipe refused: asked for %.*s, controller answered %.*s",
-                      static_cast<int>(rtde_outputs.size()), rtde_outputs.data(), static_cast<int>(reply->types.size()),
-                      reply->types.data());
-          return rtde_failure(why);
-        }
+        const auto recipe =
+            accepted_recipe(packet, RtdeMessageType::setup_outputs, rtde_outputs, expected, stream_offset);
+        if (!recipe) return false;
         rtde_plan = make_decode_plan(*recipe);
         if (program) {
           rtde_phase = RtdePhase::setup_inputs;
@@ -611,17 +625,10 @@ struct RobotClient::Impl {
       }
       case RtdeMessageType::setup_inputs: {
         if (rtde_phase != RtdePhase::setup_inputs) break;
-        const auto reply = decode_setup_reply(packet, RtdeMessageType::setup_inputs, rtde_protocol);
-        if (!reply.ok()) return rtde_failure("setup inputs reply", reply.error(), stream_offset);
-        const auto recipe = recipe_from_types(reply->recipe_id, reply->types);
-        if (reply->recipe_id == 0 || !recipe.ok() || recipe->count != kProgramInputCount) {
-          // IN_USE: another RTDE client writes these registers (choose another register_base).
-          Text why;
-          format_text(why, "RTDE input recipe refused: asked for %.*s, controller answered %.*s",
-                      static_cast<int>(program_inputs.size()), program_inputs.data(),
-                      static_cast<int>(reply->types.size()), reply->types.data());
-          return rtde_failure(why);
-        }
+        // IN_USE in the answer: another RTDE client writes these registers (another register_base).
+        const auto recipe =
+            accepted_recipe(packet, RtdeMessageType::setup_inputs, program_inputs, kProgramInputCount, stream_offset);
+        if (!recipe) return false;
         input_recipe = *recipe;
         rtde_phase = RtdePhase::start;
         send_rtde(gen, encode_empty_request(RtdeMessageType::start, rtde_request));

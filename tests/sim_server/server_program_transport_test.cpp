@@ -74,9 +74,28 @@ struct ProgramStreamer {
   }
 };
 
-bool connect_and_engage(ur::RobotClient& client) {
+// The text of the first program_error event whose text contains `part`, within the usual timeout.
+std::string program_error_with(ur::RobotClient& client, std::string_view part) {
+  std::string text;
+  (void)wait_until([&] {
+    ur::ClientEvent event;
+    while (client.poll_event(event)) {
+      if (event.kind == ur::ClientEventKind::program_error && event.text().find(part) != std::string_view::npos) {
+        text = std::string(event.text());
+      }
+    }
+    return !text.empty();
+  });
+  return text;
+}
+
+bool started_with_state(ur::RobotClient& client) {
   client.start();
-  if (!client.wait_for_state(std::chrono::seconds(10))) return false;
+  return client.wait_for_state(std::chrono::seconds(10));
+}
+
+bool connect_and_engage(ur::RobotClient& client) {
+  if (!started_with_state(client)) return false;
   if (!client.upload_program().ok()) return false;
   return client.wait_for_program(std::chrono::seconds(10));
 }
@@ -182,17 +201,7 @@ TEST_P(ProgramTransport, TheRtdeWatchdogStopsTheProgramWhenPackagesStopAndTheCli
   ASSERT_TRUE(streamer.stream(ur::Command::speedj({0.1, 0, 0, 0, 0, 0}, 2.0), 50));
   ASSERT_TRUE(wait_until([&] { return client.latest(streamer.state) && !streamer.state.program_running; }));
   EXPECT_NE(status_of(streamer.state), ur::ProgramStatus::stale_stop);  // the watchdog, not the program
-  bool heard = false;
-  ASSERT_TRUE(wait_until([&] {
-    ur::ClientEvent event;
-    while (client.poll_event(event)) {
-      if (event.kind == ur::ClientEventKind::program_error &&
-          event.text().find("RTDE watchdog") != std::string_view::npos) {
-        heard = true;
-      }
-    }
-    return heard;
-  }));
+  EXPECT_FALSE(program_error_with(client, "RTDE watchdog").empty());
   EXPECT_GE(client.status().program_errors, 1U);
   client.stop();
 }
@@ -218,17 +227,10 @@ TEST_P(ProgramTransport, AControllerErrorOnTheScriptPortIsAnEvent) {
   SimServer server{loopback_config(GetParam())};
   server.start();
   ur::RobotClient client{program_client_config(server)};
-  client.start();
-  ASSERT_TRUE(client.wait_for_state(std::chrono::seconds(10)));
+  ASSERT_TRUE(started_with_state(client));
   ASSERT_TRUE(client.send_script("def broken():\n  no_such_function(1)\nend\n").ok());
-  std::string text;
-  ASSERT_TRUE(wait_until([&] {
-    ur::ClientEvent event;
-    while (client.poll_event(event)) {
-      if (event.kind == ur::ClientEventKind::program_error) text = std::string(event.text());
-    }
-    return !text.empty();
-  }));
+  const std::string text = program_error_with(client, "");
+  ASSERT_FALSE(text.empty());
   EXPECT_NE(text.find("no_such_function"), std::string::npos) << text;
   EXPECT_NE(text.find("line 2"), std::string::npos) << text;
   client.stop();
@@ -278,8 +280,7 @@ TEST_P(ProgramTransport, AControlThreadCanWaitForTheNextStatePackageWithADeadlin
   SimServer server{loopback_config(GetParam())};
   server.start();
   ur::RobotClient client{program_client_config(server)};
-  client.start();
-  ASSERT_TRUE(client.wait_for_state(std::chrono::seconds(10)));
+  ASSERT_TRUE(started_with_state(client));
   ur::RobotState s;
   ASSERT_TRUE(client.latest(s));
   const std::int64_t far = runtime::steady_now_ns() + runtime::s_to_ns(5.0);
