@@ -31,7 +31,7 @@ std::string register_name(const ProgramRegister& r, int address) {
   return std::string(input ? "input_" : "output_") + kind + "_register_" + std::to_string(address);
 }
 
-std::string names(const ControlProgramConfig& config, RegisterDirection direction) {
+std::string program_register_names(const ControlProgramConfig& config, RegisterDirection direction) {
   std::string out;
   for (const ProgramRegister& r : kProgramRegisters) {
     if (r.direction != direction) continue;
@@ -113,9 +113,11 @@ std::string render_control_program(const ControlProgramConfig& config) {
   return out;
 }
 
-std::string program_input_names(const ControlProgramConfig& config) { return names(config, RegisterDirection::input); }
+std::string program_input_names(const ControlProgramConfig& config) {
+  return program_register_names(config, RegisterDirection::input);
+}
 std::string program_output_names(const ControlProgramConfig& config) {
-  return names(config, RegisterDirection::output);
+  return program_register_names(config, RegisterDirection::output);
 }
 
 std::optional<ScriptError> to_setpoint(const Command& command, std::int32_t sequence, ProgramSetpoint& out) noexcept {

@@ -25,6 +25,14 @@ namespace {
 using testing::loopback_config;
 using testing::wait_until;
 
+// Under a sanitizer the streaming thread is several times slower than the controller: the
+// program then extrapolates and may stop on stale set-points, which these tests do not measure.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr int kProgramTransportExtrapolation = 50;
+#else
+constexpr int kProgramTransportExtrapolation = 10;
+#endif
+
 ur::RobotClientConfig program_client_config(const SimServer& server) {
   ur::RobotClientConfig config{};
   config.host = "127.0.0.1";
@@ -38,16 +46,9 @@ ur::RobotClientConfig program_client_config(const SimServer& server) {
   config.stale_reconnect_s = 0.0;
   config.reconnect_initial_s = 0.05;
   config.reconnect_max_s = 0.2;
+  config.program.extrapolate_cycles = kProgramTransportExtrapolation;
   return config;
 }
-
-// Under a sanitizer the streaming thread is several times slower than the controller: the
-// program then extrapolates and may stop on stale set-points, which these tests do not measure.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr int kProgramTransportExtrapolation = 50;
-#else
-constexpr int kProgramTransportExtrapolation = 10;
-#endif
 
 ur::ProgramStatus status_of(const ur::RobotState& s) { return static_cast<ur::ProgramStatus>(s.program_status); }
 
@@ -111,9 +112,7 @@ class ProgramTransport : public ::testing::TestWithParam<ControllerSeries> {};
 TEST_P(ProgramTransport, UploadsOnceAndStreamsSpeedlSpeedjServojAndStop) {
   SimServer server{loopback_config(GetParam())};
   server.start();
-  ur::RobotClientConfig config = program_client_config(server);
-  config.program.extrapolate_cycles = kProgramTransportExtrapolation;
-  ur::RobotClient client{config};
+  ur::RobotClient client{program_client_config(server)};
   ASSERT_TRUE(connect_and_engage(client)) << client.status().last_error_text();
   ProgramStreamer streamer{client};
   ASSERT_TRUE(streamer.next_state());
@@ -167,7 +166,6 @@ TEST_P(ProgramTransport, StaleSetpointsAreExtrapolatedThenTheArmStopsAndTheProgr
   SimServer server{loopback_config(GetParam())};
   server.start();
   ur::RobotClientConfig config = program_client_config(server);
-  config.program.extrapolate_cycles = kProgramTransportExtrapolation;
   config.program.watchdog_min_hz = 1.0;  // the program's own check acts first
   ur::RobotClient client{config};
   ASSERT_TRUE(connect_and_engage(client)) << client.status().last_error_text();
@@ -209,9 +207,7 @@ TEST_P(ProgramTransport, TheRtdeWatchdogStopsTheProgramWhenPackagesStopAndTheCli
 TEST_P(ProgramTransport, StopEndsTheProgramWithTheArmAtRest) {
   SimServer server{loopback_config(GetParam())};
   server.start();
-  ur::RobotClientConfig config = program_client_config(server);
-  config.program.extrapolate_cycles = kProgramTransportExtrapolation;
-  ur::RobotClient client{config};
+  ur::RobotClient client{program_client_config(server)};
   ASSERT_TRUE(connect_and_engage(client)) << client.status().last_error_text();
   ProgramStreamer streamer{client};
   ASSERT_TRUE(streamer.stream(ur::Command::speedj({0.1, 0, 0, 0, 0, 0}, 2.0), 50));
@@ -241,8 +237,7 @@ TEST_P(ProgramTransport, ARestartedSimulatorGetsNoMotionUntilTheProgramIsUploade
   std::optional<SimServer> server;
   server.emplace(server_config);
   server->start();
-  ur::RobotClientConfig config = program_client_config(*server);
-  config.program.extrapolate_cycles = kProgramTransportExtrapolation;
+  const ur::RobotClientConfig config = program_client_config(*server);
   // The restarted simulator listens where the first one did.
   server_config.ports[ServerPort::primary] = server->port(ServerPort::primary);
   server_config.ports[ServerPort::rtde] = server->port(ServerPort::rtde);
