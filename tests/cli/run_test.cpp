@@ -174,4 +174,37 @@ TEST(DemoCli, CompareRunsBothControllers) {
   EXPECT_EQ(j["runs"][1]["controller"], "feedback");
 }
 
+TEST(DemoCli, TheProgramTransportIsTheDefaultAndItsEchoFiguresAreInTheJson) {
+  const auto text = run_cli("demo --duration 1");
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_NE(text.err.find("over the program transport"), std::string::npos) << text.err;
+  const auto r = run_cli("demo --duration 2 --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["transport"], "program");
+  EXPECT_GT(j["robot_cycles"].get<std::uint64_t>(), 100U);  // 2 s of a 125 Hz controller
+  EXPECT_TRUE(j["robot_cycles_without_setpoint"].is_number());
+  EXPECT_TRUE(j["program_cycles"].is_number());
+  for (const char* key : {"setpoint_age_us", "device_to_robot_latency_us"}) {
+    // An object {p50, p99, max} once a set-point was echoed; null when the run never streamed.
+    if (j[key].is_null()) continue;
+    EXPECT_TRUE(j[key].contains("p50") && j[key].contains("p99") && j[key].contains("max")) << key;
+  }
+}
+
+TEST(DemoCli, TheScriptTransportHasNoEchoAndThePapersControllerCannotUseTheProgram) {
+  const auto scripts = run_cli("demo --duration 1 --transport scripts --json");
+  ASSERT_EQ(scripts.status, 0) << scripts.err;
+  const nlohmann::json j = nlohmann::json::parse(scripts.out);
+  EXPECT_EQ(j["transport"], "scripts");
+  EXPECT_TRUE(j["setpoint_age_us"].is_null());
+  EXPECT_TRUE(j["robot_cycles_without_setpoint"].is_null());
+  const auto paper = run_cli("demo --duration 1 --controller paper --transport program");
+  EXPECT_EQ(paper.status, 2);
+  EXPECT_NE(paper.err.find("--transport: robot.transport: program does not stream the paper controller"),
+            std::string::npos)
+      << paper.err;
+  EXPECT_EQ(run_cli("demo --duration 1 --transport sockets").status, 2);
+}
+
 }  // namespace
