@@ -310,9 +310,16 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   };
   const auto sum = [](const SessionReport& r) -> const telemetry::RunSummary& { return r.result.summary; };
   row("controller", [](const SessionReport& r) { return r.controller; });
+  row("transport", [](const SessionReport& r) { return std::string(ur::to_string(r.transport)); });
   row("cycles",
       [&](const SessionReport& r) { return std::to_string(sum(r).cycles) + " (" + fixed(sum(r).rate_hz, 1) + " Hz)"; });
   row("missed deadlines", [&](const SessionReport& r) { return std::to_string(sum(r).missed_deadlines); });
+  row("cycles without set-point", [](const SessionReport& r) {
+    const teleop::SetpointEchoFigures& p = r.result.program;
+    return r.result.synchronised
+               ? std::to_string(p.robot_cycles_without_setpoint) + " of " + std::to_string(p.robot_cycles)
+               : std::string("-");
+  });
   row("period jitter p50/p99", [&](const SessionReport& r) {
     return fixed(sum(r).period_jitter.p50_s * 1e6, 0) + " / " + fixed(sum(r).period_jitter.p99_s * 1e6, 0) + " us";
   });
