@@ -11,7 +11,7 @@
 namespace urteleop::sim {
 namespace {
 
-std::vector<ControllerMessage> drain(SimController& controller) {
+std::vector<ControllerMessage> drain_secondary_messages(SimController& controller) {
   std::vector<ControllerMessage> messages;
   ControllerMessage m;
   while (controller.pop_message(m)) messages.push_back(m);
@@ -31,7 +31,7 @@ TEST(SimControllerSecondary, RunsBesideTheMainProgramWithoutAbortingIt) {
   SimController controller;
   ASSERT_TRUE(controller.submit_script(kMain));
   for (int i = 0; i < 10; ++i) controller.step();
-  (void)drain(controller);
+  (void)drain_secondary_messages(controller);
   const double speed_before = controller.state().target.qd_radps[0];
 
   ASSERT_TRUE(
@@ -51,7 +51,7 @@ TEST(SimControllerSecondary, RunsBesideTheMainProgramWithoutAbortingIt) {
     ++cycles;
   }
   EXPECT_EQ(cycles, 6);  // one sync per cycle: five cycles waiting, the sixth ends it
-  const auto messages = drain(controller);
+  const auto messages = drain_secondary_messages(controller);
   EXPECT_EQ(texts(messages, ControllerMessage::Kind::text), std::vector<std::string>{"counted 5"});
   EXPECT_TRUE(texts(messages, ControllerMessage::Kind::program_stopped).empty());
   EXPECT_TRUE(texts(messages, ControllerMessage::Kind::program_started).empty());
@@ -64,9 +64,9 @@ TEST(SimControllerSecondary, MotionInASecProgramIsRefusedAndTheMainProgramGoesOn
   SimController controller;
   ASSERT_TRUE(controller.submit_script(kMain));
   controller.step();
-  (void)drain(controller);
+  (void)drain_secondary_messages(controller);
   EXPECT_FALSE(controller.submit_script("sec mover():\n  movej([0,0,0,0,0,0])\nend\n"));
-  const auto errors = texts(drain(controller), ControllerMessage::Kind::error);
+  const auto errors = texts(drain_secondary_messages(controller), ControllerMessage::Kind::error);
   ASSERT_EQ(errors.size(), 1U);
   EXPECT_NE(errors[0].find("moves the arm, which a secondary program ('sec') may not"), std::string::npos) << errors[0];
   EXPECT_TRUE(controller.program_running());
@@ -77,10 +77,11 @@ TEST(SimControllerSecondary, AcceptedWhileTheArmIsPoweredOff) {
   config.initial_robot_mode = RobotMode::power_off;
   SimController controller{config};
   EXPECT_FALSE(controller.submit_script("textmsg(\"main\")\n"));  // a main program needs a running arm
-  (void)drain(controller);
+  (void)drain_secondary_messages(controller);
   ASSERT_TRUE(controller.submit_script("sec note():\n  textmsg(\"from sec\")\nend\n"));
   controller.step();
-  EXPECT_EQ(texts(drain(controller), ControllerMessage::Kind::text), std::vector<std::string>{"from sec"});
+  EXPECT_EQ(texts(drain_secondary_messages(controller), ControllerMessage::Kind::text),
+            std::vector<std::string>{"from sec"});
   EXPECT_EQ(controller.secondary_programs_running(), 0U);
 }
 
@@ -91,7 +92,7 @@ TEST(SimControllerSecondary, AtMostFourAtOnceAndAnErrorEndsOnlyItsOwn) {
     ASSERT_TRUE(controller.submit_script("sec wait():\n  sleep(1)\nend\n")) << i;
   }
   EXPECT_FALSE(controller.submit_script("sec fifth():\n  sleep(1)\nend\n"));
-  const auto refused = texts(drain(controller), ControllerMessage::Kind::error);
+  const auto refused = texts(drain_secondary_messages(controller), ControllerMessage::Kind::error);
   ASSERT_EQ(refused.size(), 1U);
   EXPECT_EQ(refused[0], "secondary program refused: 4 already running");
 
@@ -101,7 +102,7 @@ TEST(SimControllerSecondary, AtMostFourAtOnceAndAnErrorEndsOnlyItsOwn) {
   ASSERT_TRUE(controller.submit_script("sec broken():\n  x = [1, 2]\n  y = x[5]\nend\n"));
   controller.step();
   ControllerMessage error{};
-  for (const auto& m : drain(controller))
+  for (const auto& m : drain_secondary_messages(controller))
     if (m.kind == ControllerMessage::Kind::error) error = m;
   EXPECT_EQ(error.line, 3);
   EXPECT_GT(error.length, 0U);
@@ -117,7 +118,7 @@ TEST(SimControllerSecondary, ANewMainProgramLeavesRunningSecProgramsAlone) {
   ASSERT_TRUE(controller.submit_script(kMain));  // aborts the first main, not the sec
   EXPECT_EQ(controller.secondary_programs_running(), 1U);
   for (int i = 0; i < 200 && controller.secondary_programs_running() > 0; ++i) controller.step();
-  const auto messages = texts(drain(controller), ControllerMessage::Kind::text);
+  const auto messages = texts(drain_secondary_messages(controller), ControllerMessage::Kind::text);
   EXPECT_EQ(messages, std::vector<std::string>{"sec done"});
 }
 
