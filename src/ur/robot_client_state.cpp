@@ -2,7 +2,18 @@
 
 #include "urteleop/ur/robot_client.hpp"
 
+#include "urteleop/runtime/clock.hpp"
+
+#include <time.h>
+#include <cerrno>
+
 namespace urteleop::ur {
+
+std::uint64_t RobotLink::wait_for_state_after(std::uint64_t sequence, std::int64_t deadline_ns) const noexcept {
+  const timespec wake_at = runtime::to_timespec(deadline_ns);
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake_at, nullptr) == EINTR) {}
+  return sequence;
+}
 
 void fill_from_realtime(const RealtimeState& packet, RobotState& out) noexcept {
   out.q = packet.q_actual;
@@ -31,6 +42,8 @@ std::string_view to_string(SendStatus status) noexcept {
       return "invalid command";
     case SendStatus::io_error:
       return "I/O error";
+    case SendStatus::program_not_running:
+      return "control program not running";
   }
   return "unknown";
 }
@@ -43,6 +56,22 @@ std::string_view to_string(StateInterface interface) noexcept {
       return "rtde";
   }
   return "unknown";
+}
+
+std::string_view to_string(Transport transport) noexcept {
+  switch (transport) {
+    case Transport::scripts:
+      return "scripts";
+    case Transport::program:
+      return "program";
+  }
+  return "unknown";
+}
+
+std::optional<Transport> parse_transport(std::string_view text) noexcept {
+  if (text == "scripts") return Transport::scripts;
+  if (text == "program") return Transport::program;
+  return std::nullopt;
 }
 
 std::string_view to_string(ConnectionState state) noexcept {
@@ -77,6 +106,8 @@ std::string_view to_string(ClientEventKind kind) noexcept {
       return "protective stop cleared";
     case ClientEventKind::protocol_error:
       return "protocol error";
+    case ClientEventKind::program_error:
+      return "program error";
   }
   return "unknown";
 }
