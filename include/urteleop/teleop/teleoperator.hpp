@@ -63,9 +63,8 @@ class Teleoperator {
   SupervisorState state() const { return supervisor_.state(); }
   const Controller& controller() const { return *controller_; }
   const Supervisor& supervisor() const { return supervisor_; }
-  /// The mapping and the robot state of the last cycle (force feedback reads them).
+  /// The mapping of the last cycle (force feedback reads it).
   const Mapping& mapping() const { return mapping_; }
-  const ur::RobotState& robot_state() const { return robot_; }
 
   /// One control cycle at time `now_s` (seconds on the run's clock) with this period's device
   /// reading.
@@ -79,7 +78,7 @@ class Teleoperator {
   /// fault. With a clutch, releasing and pressing it again does the same.
   void rearm() noexcept { supervisor_.rearm(); }
 
-  /// The robot state of the last cycle (for status displays).
+  /// The robot state of the last cycle (status displays and force feedback read it).
   const ur::RobotState& robot_state() const noexcept { return robot_; }
 
   /// Why the last implausible robot state was refused (nullptr: none so far).
