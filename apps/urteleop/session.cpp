@@ -237,6 +237,8 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["telemetry_dropped"] = s.telemetry_dropped;
   j["final_state"] = std::string(teleop::to_string(report.result.final_state));
   j["limited_cycles"] = limited_cycles(s);
+  j["device_gaps"] = {{"count", s.device_gaps}, {"longest_s", s.longest_device_gap_s}};
+  j["robot_gaps"] = {{"count", s.robot_gaps}, {"longest_s", s.longest_robot_gap_s}};
   if (!report.result.implausible_reason.empty()) j["implausible_state"] = report.result.implausible_reason;
   j["scheduling"] = report.result.scheduling;
   if (!report.robot_lost.empty()) j["robot_lost"] = report.robot_lost;
@@ -286,6 +288,12 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   row("peak TCP speed", [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_speed_mps, 3) + " m/s"; });
   row("peak TCP acceleration",
       [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_acceleration_mps2, 2) + " m/s^2"; });
+  row("device gaps (longest)", [&](const SessionReport& r) {
+    return std::to_string(sum(r).device_gaps) + " (" + fixed(sum(r).longest_device_gap_s * 1e3, 1) + " ms)";
+  });
+  row("robot state gaps (longest)", [&](const SessionReport& r) {
+    return std::to_string(sum(r).robot_gaps) + " (" + fixed(sum(r).longest_robot_gap_s * 1e3, 1) + " ms)";
+  });
   row("corrections (movel)", [&](const SessionReport& r) { return std::to_string(sum(r).corrections); });
   row("final state", [](const SessionReport& r) { return std::string(teleop::to_string(r.result.final_state)); });
   // One row per limit that acted in any of the runs: "joint-speed   312 cycles".

@@ -22,6 +22,12 @@ void RunStatistics::add(const CycleRecord& r, bool engaged) noexcept {
   }
   if (r.state < state_cycles_.size()) ++state_cycles_[r.state];
   if (r.command_kind != 255 && r.send_status > 1) ++send_failures_;  // not sent or queued
+  if (r.device_gap_s > 0.0 && !(previous_device_gap_s_ > 0.0)) ++device_gaps_;
+  if (r.robot_gap_s > 0.0 && !(previous_robot_gap_s_ > 0.0)) ++robot_gaps_;
+  longest_device_gap_s_ = std::max(longest_device_gap_s_, r.device_gap_s);
+  longest_robot_gap_s_ = std::max(longest_robot_gap_s_, r.robot_gap_s);
+  previous_device_gap_s_ = r.device_gap_s;
+  previous_robot_gap_s_ = r.robot_gap_s;
 
   if (engaged) {
     ++tracked_;
@@ -73,6 +79,10 @@ RunSummary RunStatistics::summary() const noexcept {
   s.corrections = corrections_;
   s.flag_cycles = flag_cycles_;
   s.state_cycles = state_cycles_;
+  s.device_gaps = device_gaps_;
+  s.longest_device_gap_s = longest_device_gap_s_;
+  s.robot_gaps = robot_gaps_;
+  s.longest_robot_gap_s = longest_robot_gap_s_;
   s.send_failures = send_failures_;
   s.telemetry_dropped = dropped_;
   return s;

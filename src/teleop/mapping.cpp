@@ -99,6 +99,15 @@ void Mapping::widen_workspace_to(const Vec3& position_m) {
 void Mapping::reset() {
   started_ = false;
   engaged_ = false;
+  reanchor_ = false;
+}
+
+void Mapping::anchor_device(const device::DeviceSample& sample) {
+  device_anchor_ = sample.pose;
+  device_position_rest_ = sample.pose.position_m;
+  device_rotation_rest_ = sample.pose.rotation;
+  position_filter_.reset(sample.pose.position_m);
+  rotation_filter_.reset(Vec3::Zero());
 }
 
 MappingOutput Mapping::hold(MappingOutput out, std::uint32_t flag) const {
@@ -283,6 +292,7 @@ MappingOutput Mapping::step(const device::DeviceSample& sample, device::DeviceKi
   if (!pressed) {
     out.just_disengaged = engaged_;
     engaged_ = false;
+    reanchor_ = false;
     target_twist_ = {};
     target_qd_ = {};
     return hold(out, 0);
@@ -291,7 +301,7 @@ MappingOutput Mapping::step(const device::DeviceSample& sample, device::DeviceKi
     // Indexing: anchor both sides where they are now, so re-engaging never jumps.
     engaged_ = true;
     out.just_engaged = true;
-    device_anchor_ = sample.pose;
+    anchor_device(sample);
     robot_anchor_ = robot_tcp;
     target_ = robot_tcp;
     target_q_ = robot_q;
@@ -299,11 +309,15 @@ MappingOutput Mapping::step(const device::DeviceSample& sample, device::DeviceKi
     target_twist_ = {};
     widen_workspace_to(robot_tcp.position_m);
     wanted_previous_ = robot_tcp;
-    device_position_rest_ = sample.pose.position_m;
-    device_rotation_rest_ = sample.pose.rotation;
-    position_filter_.reset(sample.pose.position_m);
-    rotation_filter_.reset(Vec3::Zero());
+  } else if (reanchor_) {
+    // The target stood still through the gap: continue from it, not from where the hand went.
+    anchor_device(sample);
+    robot_anchor_ = target_;
+    wanted_previous_ = target_;
+    target_twist_ = {};
+    target_qd_ = {};
   }
+  reanchor_ = false;
   out.engaged = true;
 
   const Pose wanted = kind == device::DeviceKind::rate ? rate_target(sample, dt_s) : absolute_target(sample, dt_s);

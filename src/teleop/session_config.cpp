@@ -137,7 +137,9 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
                  "speed_headroom",
                  "servo_lookahead",
                  "servo_gain",
-                 "servo_lead"});
+                 "servo_lead",
+                 "device_timeout_s",
+                 "robot_timeout_s"});
   ControllerConfigs& cc = c.teleop.controller_config;
   if (n["controller"]) {
     const std::string name = r.text(n["controller"], "control.controller");
@@ -153,6 +155,12 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   if (n["duration_s"]) c.duration_s = r.in_range(n["duration_s"], "control.duration_s", kDurationRange);
   if (n["stop_acceleration"])
     c.teleop.stop_acceleration_mps2 = r.positive(n["stop_acceleration"], "control.stop_acceleration");
+  if (n["device_timeout_s"]) {
+    c.teleop.device_timeout_s = r.in_range(n["device_timeout_s"], "control.device_timeout_s", kGapTimeoutRange);
+  }
+  if (n["robot_timeout_s"]) {
+    c.teleop.robot_timeout_s = r.in_range(n["robot_timeout_s"], "control.robot_timeout_s", kGapTimeoutRange);
+  }
   if (n["fifo_priority"])
     c.fifo_priority = static_cast<int>(r.integer(n["fifo_priority"], "control.fifo_priority", 0, 99));
   // One key may set the same parameter of several controllers.

@@ -10,6 +10,10 @@ std::string_view to_string(SupervisorState state) {
       return "idle";
     case SupervisorState::teleoperating:
       return "teleoperating";
+    case SupervisorState::device_gap:
+      return "device-gap";
+    case SupervisorState::robot_gap:
+      return "robot-gap";
     case SupervisorState::device_stale:
       return "device-stale";
     case SupervisorState::robot_stale:
@@ -32,6 +36,8 @@ std::string_view to_string(SupervisorAction action) {
       return "halt";
     case SupervisorAction::run_mapping:
       return "run-mapping";
+    case SupervisorAction::hold:
+      return "hold";
     case SupervisorAction::idle:
       return "idle";
     case SupervisorAction::run_controller:
@@ -52,6 +58,12 @@ SupervisorDecision Supervisor::halt(SupervisorState reason) noexcept {
   return decision;
 }
 
+SupervisorDecision Supervisor::gap(SupervisorState reason) noexcept {
+  // Commands keep streaming (on the held target), so nothing stops the arm here.
+  m_.state = reason;
+  return {reason, SupervisorAction::hold, false, false};
+}
+
 SupervisorDecision Supervisor::step(const SupervisorInputs& in) noexcept {
   if (m_.state == SupervisorState::stopped) return hold(SupervisorAction::nothing);
   // Robot first: with no trustworthy state nothing may move.
@@ -60,13 +72,27 @@ SupervisorDecision Supervisor::step(const SupervisorInputs& in) noexcept {
     return hold(SupervisorAction::nothing);
   }
   if (!in.robot_finite || !in.robot_plausible) return halt(SupervisorState::invalid_input);
-  if (!in.robot_fresh) return halt(SupervisorState::robot_stale);
+  const bool engaged =
+      !m_.fault_latched && (m_.state == SupervisorState::teleoperating || m_.state == SupervisorState::device_gap ||
+                            m_.state == SupervisorState::robot_gap);
+  if (!in.robot_fresh) {
+    // A short silence is ridden out; the last state must not have reported a stop.
+    if (engaged && in.robot_gap_short && !in.protective_stop && in.robot_running) {
+      return gap(SupervisorState::robot_gap);
+    }
+    return halt(SupervisorState::robot_stale);
+  }
   if (in.protective_stop || !in.robot_running) {
     m_.moving = false;  // the controller has stopped the arm itself and refuses scripts
     return halt(SupervisorState::robot_not_ready);
   }
   // Then the device.
-  if (in.device_status != device::ReadStatus::fresh) return halt(SupervisorState::device_stale);
+  if (in.device_status != device::ReadStatus::fresh) {
+    if (engaged && in.device_status == device::ReadStatus::stale && in.device_gap_short) {
+      return gap(SupervisorState::device_gap);
+    }
+    return halt(SupervisorState::device_stale);
+  }
   if (!in.device_valid) return halt(SupervisorState::invalid_input);
 
   if (m_.fault_latched) {
@@ -78,7 +104,8 @@ SupervisorDecision Supervisor::step(const SupervisorInputs& in) noexcept {
     m_.fault_latched = false;
     m_.rearm_requested = false;
   }
-  return {m_.state, SupervisorAction::run_mapping, false};
+  const bool after_gap = m_.state == SupervisorState::device_gap || m_.state == SupervisorState::robot_gap;
+  return {m_.state, SupervisorAction::run_mapping, false, after_gap};
 }
 
 SupervisorDecision Supervisor::after_mapping(const MappingVerdict& mapped) noexcept {

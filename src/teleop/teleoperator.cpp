@@ -71,11 +71,36 @@ void Teleoperator::apply(const SupervisorDecision& decision, CycleResult& result
       break;
     case SupervisorAction::nothing:
     case SupervisorAction::run_mapping:
+    case SupervisorAction::hold:
     case SupervisorAction::run_controller:
       break;
   }
   result.state = decision.state;
   result.record.state = static_cast<std::uint8_t>(decision.state);
+}
+
+void Teleoperator::note_gaps(double now_s, bool device_fresh, bool robot_fresh, telemetry::CycleRecord& rec) noexcept {
+  if (device_fresh) device_fresh_s_ = now_s;
+  if (robot_fresh) robot_fresh_s_ = now_s;
+  rec.device_gap_s = device_fresh_s_ >= 0.0 ? now_s - device_fresh_s_ : 0.0;
+  rec.robot_gap_s = robot_fresh_s_ >= 0.0 ? now_s - robot_fresh_s_ : 0.0;
+}
+
+void Teleoperator::drive(const ControlInput& control, CycleResult& result) noexcept {
+  telemetry::CycleRecord& rec = result.record;
+  const ControlOutput out = controller_->step(control);
+  result.correction = out.correction;
+  rec.correction = out.correction;
+  // Whatever the controller asks for, the guard keeps it within the speed and joint limits.
+  const GuardedCommand guarded =
+      out.command ? guard_.limit(*out.command, robot_.q, robot_.qd, config_.period_s) : GuardedCommand{};
+  rec.mapping_flags |= guarded.flags;
+  if (!guarded.command) return;
+  if (!send(*guarded.command, result) && result.send_status == ur::SendStatus::invalid_command) {
+    apply(supervisor_.command_refused(), result);
+    return;
+  }
+  supervisor_.motion_sent();
 }
 
 void Teleoperator::stop() noexcept {
@@ -129,48 +154,61 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   in.has_clutch = clutch != 0;
   in.clutch_pressed = (device.sample.buttons & clutch) != 0;
 
+  note_gaps(now_s, device.status == device::ReadStatus::fresh, in.robot_fresh, rec);
+  in.device_gap_short = device.status == device::ReadStatus::stale && rec.device_gap_s < config_.device_timeout_s;
+  in.robot_gap_short = in.has_robot_state && !in.robot_fresh && rec.robot_gap_s < config_.robot_timeout_s;
+
   SupervisorDecision decision = supervisor_.step(in);
   apply(decision, result);
   if (implausible) rec.mapping_flags |= flag::implausible_state;
+  const math::Pose tcp = math::from_ur_pose(robot_.tcp_pose);
+  ControlInput control;
+  control.time_s = now_s;
+  control.period_s = config_.period_s;
+  control.engaged = true;
+  control.q = robot_.q;
+  control.tcp = tcp;
+  control.tcp_twist = twist_of(robot_.tcp_twist);
+  if (decision.action == SupervisorAction::hold) {
+    // Ride the gap out: the last target, its feedforward brought to rest at the acceleration
+    // limits (the target itself stands still, so this only fades what the arm was doing).
+    const MotionLimits& lim = config_.mapping.limits;
+    const auto fade = [dt](const Vec3& v, double rate) {
+      const double n = v.norm();
+      return n > rate * dt ? Vec3(v * (1.0 - rate * dt / n)) : Vec3(Vec3::Zero());
+    };
+    held_twist_ = {fade(held_twist_.linear_mps, lim.linear_acceleration_mps2),
+                   fade(held_twist_.angular_radps, lim.angular_acceleration_radps2)};
+    rec.target_pose = math::to_ur_pose_near(held_target_, robot_.tcp_pose);
+    rec.target_twist = to_array(held_twist_);
+    rec.position_error_m = math::position_distance(held_target_, tcp);
+    rec.rotation_error_rad = math::rotation_distance(held_target_, tcp);
+    control.target = held_target_;
+    control.target_twist = held_twist_;
+    drive(control, result);
+    return result;
+  }
   if (decision.action != SupervisorAction::run_mapping) return result;
 
-  const math::Pose tcp = math::from_ur_pose(robot_.tcp_pose);
+  if (decision.reanchor) mapping_.reanchor();
   const MappingOutput mapped = mapping_.step(device.sample, device.kind, tcp, robot_.q, dt);
   rec.mapping_flags = mapped.flags;
   rec.target_pose = math::to_ur_pose_near(mapped.target, robot_.tcp_pose);
   rec.target_twist = to_array(mapped.target_twist);
   rec.position_error_m = math::position_distance(mapped.target, tcp);
   rec.rotation_error_rad = math::rotation_distance(mapped.target, tcp);
+  held_target_ = mapped.target;
+  held_twist_ = mapped.target_twist;
   decision = supervisor_.after_mapping(
       MappingVerdict{(mapped.flags & flag::invalid_sample) != 0, mapped.engaged, mapped.just_disengaged});
   apply(decision, result);
   if (decision.action != SupervisorAction::run_controller) return result;
 
-  ControlInput control;
-  control.time_s = now_s;
-  control.period_s = config_.period_s;
-  control.engaged = true;
   control.just_engaged = mapped.just_engaged;
   control.target = mapped.target;
   control.target_twist = mapped.target_twist;
-  control.q = robot_.q;
-  control.tcp = tcp;
-  control.tcp_twist = twist_of(robot_.tcp_twist);
   if (mapped.just_engaged) guard_.reset();
-  const ControlOutput out = controller_->step(control);
-  result.correction = out.correction;
-  rec.correction = out.correction;
-  // Whatever the controller asks for, the guard keeps it within the speed and joint limits.
-  const GuardedCommand guarded =
-      out.command ? guard_.limit(*out.command, robot_.q, robot_.qd, config_.period_s) : GuardedCommand{};
-  rec.mapping_flags |= guarded.flags;
-  if (guarded.command) {
-    if (!send(*guarded.command, result) && result.send_status == ur::SendStatus::invalid_command) {
-      apply(supervisor_.command_refused(), result);
-      return result;
-    }
-    supervisor_.motion_sent();
-  }
+  drive(control, result);
   return result;
 }
 

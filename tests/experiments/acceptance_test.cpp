@@ -140,15 +140,18 @@ constexpr auto kStaleDevice = static_cast<std::uint8_t>(teleop::SupervisorState:
 constexpr auto kStaleRobot = static_cast<std::uint8_t>(teleop::SupervisorState::robot_stale);
 constexpr auto kNotReady = static_cast<std::uint8_t>(teleop::SupervisorState::robot_not_ready);
 constexpr auto kTeleoperating = static_cast<std::uint8_t>(teleop::SupervisorState::teleoperating);
+constexpr auto kDeviceGap = static_cast<std::uint8_t>(teleop::SupervisorState::device_gap);
+constexpr auto kRobotGap = static_cast<std::uint8_t>(teleop::SupervisorState::robot_gap);
 
 TEST(Acceptance, StaleDeviceStopsTheArm) {
   VirtualFaults faults;
   faults.device_stall_at_s = 4.0;
   faults.device_resume_at_s = 5.0;
   const FaultRun run = run_with_fault(faults, "0-6+7-12");
-  EXPECT_EQ(run.state_at(4.01), kStaleDevice);
-  EXPECT_LT(run.speed_at(4.9), 1e-6);          // stopped
-  EXPECT_EQ(run.state_at(5.5), kStaleDevice);  // device back, clutch still held: still stopped
+  EXPECT_EQ(run.state_at(4.01), kDeviceGap);    // ridden out for device_timeout_s (0.1 s) ...
+  EXPECT_EQ(run.state_at(4.11), kStaleDevice);  // ... then stopped
+  EXPECT_LT(run.speed_at(4.9), 1e-6);           // stopped
+  EXPECT_EQ(run.state_at(5.5), kStaleDevice);   // device back, clutch still held: still stopped
   EXPECT_LT(run.speed_at(5.9), 1e-6);
   EXPECT_EQ(run.state_at(7.5), kTeleoperating);  // re-engaged
 }
@@ -158,10 +161,45 @@ TEST(Acceptance, RobotDisconnectStopsAndResumesOnlyAfterReengage) {
   faults.disconnect_at_s = 3.0;
   faults.reconnect_at_s = 4.0;
   const FaultRun run = run_with_fault(faults, "0-6+7-12");
-  EXPECT_EQ(run.state_at(3.01), kStaleRobot);
+  EXPECT_EQ(run.state_at(3.01), kRobotGap);
+  EXPECT_EQ(run.state_at(3.11), kStaleRobot);
   EXPECT_EQ(run.state_at(5.0), kStaleRobot);  // reconnected, but the operator has not re-engaged
   EXPECT_LT(run.speed_at(5.0), 1e-6);         // speedl's t ran out: the arm stopped by itself
   EXPECT_EQ(run.state_at(7.5), kTeleoperating);
+}
+
+// Gaps shorter than the timeouts: the run goes on by itself, nothing stops, nothing jumps.
+TEST(Acceptance, ShortDeviceAndRobotGapsAreRiddenOutAndCounted) {
+  VirtualFaults faults;
+  faults.device_stall_at_s = 4.0;
+  faults.device_resume_at_s = 4.06;
+  faults.disconnect_at_s = 6.0;
+  faults.reconnect_at_s = 6.05;
+  const FaultRun run = run_with_fault(faults, "0-12");
+  EXPECT_EQ(run.state_at(4.03), kDeviceGap);
+  EXPECT_EQ(run.state_at(4.2), kTeleoperating);
+  EXPECT_EQ(run.state_at(6.03), kRobotGap);
+  EXPECT_EQ(run.state_at(6.2), kTeleoperating);
+  EXPECT_EQ(run.result.final_state, teleop::SupervisorState::teleoperating);
+  const telemetry::RunSummary& s = run.result.summary;
+  EXPECT_EQ(s.device_gaps, 1U);
+  // From the last cycle with fresh data (3.992, 5.992) to the last one without (4.056, 6.048).
+  EXPECT_NEAR(s.longest_device_gap_s, 0.064, 1e-9);
+  EXPECT_EQ(s.robot_gaps, 1U);
+  EXPECT_NEAR(s.longest_robot_gap_s, 0.056, 1e-9);
+  const telemetry::CycleRecord* previous = nullptr;
+  for (const telemetry::CycleRecord& r : run.result.records) {
+    ASSERT_NE(r.command_kind, static_cast<std::uint8_t>(ur::CommandKind::stopl)) << r.time_s;
+    if (previous != nullptr && r.time_s > 3.9 && r.time_s < 6.5) {
+      // The target never jumps: at most its speed limit times a period.
+      const double step =
+          std::hypot(r.target_pose[0] - previous->target_pose[0], r.target_pose[1] - previous->target_pose[1],
+                     r.target_pose[2] - previous->target_pose[2]);
+      EXPECT_LE(step, 0.25 * kAcceptancePeriod * (1 + 1e-9)) << r.time_s;
+    }
+    previous = &r;
+  }
+  EXPECT_EQ(run.result.protective_stops, 0U);
 }
 
 TEST(Acceptance, ProtectiveStopPausesTeleoperation) {

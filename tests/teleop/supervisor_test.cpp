@@ -18,12 +18,13 @@ namespace {
 constexpr std::array kStates{SupervisorState::waiting_for_robot, SupervisorState::idle,
                              SupervisorState::teleoperating,     SupervisorState::device_stale,
                              SupervisorState::robot_stale,       SupervisorState::robot_not_ready,
-                             SupervisorState::invalid_input,     SupervisorState::stopped};
+                             SupervisorState::invalid_input,     SupervisorState::stopped,
+                             SupervisorState::device_gap,        SupervisorState::robot_gap};
 constexpr std::array kDeviceStatuses{device::ReadStatus::no_sample, device::ReadStatus::fresh,
                                      device::ReadStatus::stale};
 
-constexpr std::size_t kMemories = kStates.size() << 5;        // state × 5 booleans
-constexpr std::size_t kInputs = kDeviceStatuses.size() << 9;  // device status × 9 booleans
+constexpr std::size_t kMemories = kStates.size() << 5;         // state × 5 booleans
+constexpr std::size_t kInputs = kDeviceStatuses.size() << 11;  // device status × 11 booleans
 constexpr std::size_t kMappingVerdicts = 1U << 3;
 
 bool bit(std::size_t word, int i) { return ((word >> i) & 1U) != 0; }
@@ -41,7 +42,7 @@ SupervisorMemory memory_number(std::size_t k) {
 
 SupervisorInputs inputs_number(std::size_t k) {
   SupervisorInputs in;
-  in.device_status = kDeviceStatuses[k >> 9];
+  in.device_status = kDeviceStatuses[k >> 11];
   in.has_robot_state = bit(k, 0);
   in.robot_finite = bit(k, 1);
   in.robot_plausible = bit(k, 2);
@@ -51,6 +52,8 @@ SupervisorInputs inputs_number(std::size_t k) {
   in.device_valid = bit(k, 6);
   in.has_clutch = bit(k, 7);
   in.clutch_pressed = bit(k, 8);
+  in.robot_gap_short = bit(k, 9);
+  in.device_gap_short = bit(k, 10);
   return in;
 }
 
@@ -61,7 +64,8 @@ std::string describe(const SupervisorMemory& m, const SupervisorInputs& in) {
     << "} inputs{robot=" << in.has_robot_state << " finite=" << in.robot_finite << " plausible=" << in.robot_plausible
     << " fresh=" << in.robot_fresh << " pstop=" << in.protective_stop << " running=" << in.robot_running
     << " device=" << static_cast<int>(in.device_status) << " valid=" << in.device_valid << " clutch=" << in.has_clutch
-    << " pressed=" << in.clutch_pressed << "}";
+    << " pressed=" << in.clutch_pressed << " robot_gap_short=" << in.robot_gap_short
+    << " device_gap_short=" << in.device_gap_short << "}";
   return s.str();
 }
 
@@ -98,9 +102,31 @@ bool device_trustworthy(const SupervisorInputs& in) {
   return in.device_status == device::ReadStatus::fresh && in.device_valid;
 }
 bool runs(const SupervisorDecision& d) { return d.action == SupervisorAction::run_mapping; }
+bool in_gap(SupervisorState s) { return s == SupervisorState::device_gap || s == SupervisorState::robot_gap; }
+// Engaged before this step: teleoperating or riding out a gap, no fault latched.
+bool was_engaged_now(const SupervisorMemory& m) {
+  return !m.fault_latched && (m.state == SupervisorState::teleoperating || in_gap(m.state));
+}
+// The gap this step should ride out, if any (the first failed check is a short gap).
+std::optional<SupervisorState> short_gap(const Step& s);
 
-// 8 states × 2⁵ memory flags × 3 device statuses × 2⁹ input flags.
-constexpr std::size_t kEverySteps = 393216;
+// 10 states × 2⁵ memory flags × 3 device statuses × 2¹¹ input flags.
+constexpr std::size_t kEverySteps = 1966080;
+
+std::optional<SupervisorState> short_gap(const Step& s) {
+  const SupervisorInputs& in = s.in;
+  if (s.before.state == SupervisorState::stopped || !in.has_robot_state || !in.robot_finite || !in.robot_plausible ||
+      !was_engaged_now(s.before)) {
+    return std::nullopt;
+  }
+  if (!in.robot_fresh) {
+    if (in.robot_gap_short && !in.protective_stop && in.robot_running) return SupervisorState::robot_gap;
+    return std::nullopt;
+  }
+  if (in.protective_stop || !in.robot_running) return std::nullopt;
+  if (in.device_status == device::ReadStatus::stale && in.device_gap_short) return SupervisorState::device_gap;
+  return std::nullopt;
+}
 
 TEST(SupervisorProperty, EnumeratesEveryCombination) {
   EXPECT_EQ(kMemories * kInputs, kEverySteps);
@@ -164,7 +190,7 @@ TEST(SupervisorProperty, AStopIsRequestedWheneverTheArmMayMoveAndTheCycleDoesNot
       ASSERT_FALSE(s.after.moving) << describe(s.before, s.in);
       return;
     }
-    if (!runs(s.decision) && s.before.moving) {
+    if (!runs(s.decision) && s.decision.action != SupervisorAction::hold && s.before.moving) {
       ASSERT_TRUE(s.decision.send_stop) << describe(s.before, s.in);
     }
     // The supervisor only forgets motion when the robot stopped it (stop_sent() does otherwise).
@@ -183,6 +209,8 @@ TEST(SupervisorProperty, AHaltNamesTheFirstFailedCheck) {
       reason = std::nullopt;
     } else if (!in.robot_finite || !in.robot_plausible) {
       reason = SupervisorState::invalid_input;
+    } else if (short_gap(s)) {
+      reason = std::nullopt;  // ridden out (SupervisorProperty.OnlyAShortGapWhileEngagedIsRiddenOut)
     } else if (!in.robot_fresh) {
       reason = SupervisorState::robot_stale;
     } else if (in.protective_stop || !in.robot_running) {
@@ -196,6 +224,56 @@ TEST(SupervisorProperty, AHaltNamesTheFirstFailedCheck) {
     if (reason) {
       ASSERT_EQ(s.decision.state, *reason) << describe(s.before, in);
       ASSERT_EQ(s.after.state, *reason) << describe(s.before, in);
+    }
+  });
+  EXPECT_EQ(n, kEverySteps);
+}
+
+TEST(SupervisorProperty, OnlyAShortGapWhileEngagedIsRiddenOut) {
+  const std::size_t n = for_every_step([](const Step& s) {
+    const std::optional<SupervisorState> gap = short_gap(s);
+    ASSERT_EQ(s.decision.action == SupervisorAction::hold, gap.has_value()) << describe(s.before, s.in);
+    if (!gap) return;
+    // Commands keep streaming on the held target: no stop, nothing latched, nothing forgotten.
+    ASSERT_EQ(s.decision.state, *gap) << describe(s.before, s.in);
+    ASSERT_FALSE(s.decision.send_stop) << describe(s.before, s.in);
+    ASSERT_FALSE(s.decision.reanchor) << describe(s.before, s.in);
+    SupervisorMemory expected = s.before;
+    expected.state = *gap;
+    ASSERT_EQ(s.after, expected) << describe(s.before, s.in);
+  });
+  EXPECT_EQ(n, kEverySteps);
+}
+
+TEST(SupervisorProperty, AGapThatIsNotShortOrNotEngagedHaltsAsAStaleInput) {
+  const std::size_t n = for_every_step([](const Step& s) {
+    const SupervisorInputs& in = s.in;
+    if (s.before.state == SupervisorState::stopped || !in.has_robot_state || !in.robot_finite || !in.robot_plausible) {
+      return;
+    }
+    if (!in.robot_fresh && (!in.robot_gap_short || !was_engaged_now(s.before))) {
+      ASSERT_EQ(s.decision.action, SupervisorAction::halt) << describe(s.before, in);
+      ASSERT_EQ(s.decision.state, SupervisorState::robot_stale) << describe(s.before, in);
+    }
+    if (in.robot_fresh && !in.protective_stop && in.robot_running && in.device_status == device::ReadStatus::stale &&
+        (!in.device_gap_short || !was_engaged_now(s.before))) {
+      ASSERT_EQ(s.decision.action, SupervisorAction::halt) << describe(s.before, in);
+      ASSERT_EQ(s.decision.state, SupervisorState::device_stale) << describe(s.before, in);
+      // Engaged (or riding a gap) when it came: latched until the operator re-engages.
+      if (s.before.was_engaged) {
+        ASSERT_TRUE(s.after.fault_latched) << describe(s.before, in);
+      }
+    }
+  });
+  EXPECT_EQ(n, kEverySteps);
+}
+
+TEST(SupervisorProperty, TheMappingReanchorsExactlyWhenAGapEnds) {
+  const std::size_t n = for_every_step([](const Step& s) {
+    if (runs(s.decision)) {
+      ASSERT_EQ(s.decision.reanchor, in_gap(s.before.state)) << describe(s.before, s.in);
+    } else {
+      ASSERT_FALSE(s.decision.reanchor) << describe(s.before, s.in);
     }
   });
   EXPECT_EQ(n, kEverySteps);
@@ -250,6 +328,7 @@ TEST(SupervisorProperty, IsDeterministic) {
     ASSERT_EQ(d.state, s.decision.state);
     ASSERT_EQ(d.action, s.decision.action);
     ASSERT_EQ(d.send_stop, s.decision.send_stop);
+    ASSERT_EQ(d.reanchor, s.decision.reanchor);
     ASSERT_EQ(again.memory(), s.after);
   });
   EXPECT_EQ(n, kEverySteps);
@@ -284,7 +363,7 @@ TEST(SupervisorProperty, AfterTheMappingEveryVerdict) {
       ++count;
     }
   }
-  EXPECT_EQ(count, kMemories * kMappingVerdicts);  // 2048
+  EXPECT_EQ(count, kMemories * kMappingVerdicts);  // 2560
 }
 
 TEST(SupervisorProperty, ARefusedCommandHaltsForEveryMemory) {

@@ -93,7 +93,8 @@ TEST_F(TeleoperatorFixture, ClutchReleaseStopsTheArmOnce) {
   EXPECT_TRUE(is_stop(link.sent[0]));
 }
 
-TEST_F(TeleoperatorFixture, StaleDeviceStopsWithinOneCycleAndWaitsForReengage) {
+TEST_F(TeleoperatorFixture, StaleDeviceWithoutATimeoutStopsWithinOneCycleAndWaitsForReengage) {
+  config.device_timeout_s = 0.0;  // no gap is short
   Teleoperator teleop(link, ur10(), config);
   run(teleop, 5);
   link.sent.clear();
@@ -112,7 +113,8 @@ TEST_F(TeleoperatorFixture, StaleDeviceStopsWithinOneCycleAndWaitsForReengage) {
   EXPECT_EQ(link.sent.back().kind, ur::CommandKind::speedl);
 }
 
-TEST_F(TeleoperatorFixture, StaleRobotStateStopsAndSendsNoMotion) {
+TEST_F(TeleoperatorFixture, StaleRobotStateWithoutATimeoutStopsAndSendsNoMotion) {
+  config.robot_timeout_s = 0.0;
   Teleoperator teleop(link, ur10(), config);
   run(teleop, 5);
   link.sent.clear();
@@ -121,6 +123,86 @@ TEST_F(TeleoperatorFixture, StaleRobotStateStopsAndSendsNoMotion) {
   EXPECT_EQ(r.state, SupervisorState::robot_stale);
   ASSERT_EQ(link.sent.size(), 1U);
   EXPECT_TRUE(is_stop(link.sent[0]));
+}
+
+// 0.1 s at 125 Hz: the 12th cycle without a fresh sample is still short, the 13th is not.
+TEST_F(TeleoperatorFixture, AShortDeviceGapHoldsTheTargetFadesTheFeedforwardAndResumesWithoutAJump) {
+  Teleoperator teleop(link, ur10(), config);
+  for (int k = 0; k < 30; ++k) {  // the hand moves at 12.5 mm/s
+    teleop.cycle(time, device_at({hand_x, 0, 0}));
+    time += kTeleopDt;
+    hand_x += 0.0001;
+  }
+  const CycleResult before = run(teleop, 1);
+  link.sent.clear();
+  double previous_ff = before.record.target_twist[0];
+  ASSERT_GT(previous_ff, 0.005);
+  for (int k = 0; k < 12; ++k) {
+    const CycleResult r = teleop.cycle(time, device_at({hand_x, 0, 0}, device::kButton1, device::ReadStatus::stale));
+    time += kTeleopDt;
+    hand_x += 0.003;  // the hand keeps going (fast) while its samples are missing
+    EXPECT_EQ(r.state, SupervisorState::device_gap) << k;
+    EXPECT_NEAR(r.record.device_gap_s, (k + 1) * kTeleopDt, 1e-9);
+    // The target stands where it was; its feedforward falls at most at the acceleration limit.
+    EXPECT_EQ(r.record.target_pose, before.record.target_pose) << k;
+    EXPECT_LE(r.record.target_twist[0], previous_ff);
+    EXPECT_GE(r.record.target_twist[0],
+              previous_ff - config.mapping.limits.linear_acceleration_mps2 * kTeleopDt - 1e-12);
+    previous_ff = r.record.target_twist[0];
+  }
+  EXPECT_EQ(previous_ff, 0.0);  // 12.5 mm/s fades in one cycle at 1.5 m/s²
+  ASSERT_EQ(link.sent.size(), 12U);
+  for (const ur::Command& c : link.sent) EXPECT_EQ(c.kind, ur::CommandKind::speedl);  // no stopl
+  // Fresh samples with the clutch held: resumes by itself, the target continuing from where it
+  // stood although the hand is 36 mm further on.
+  const CycleResult resumed = run(teleop, 1);
+  EXPECT_EQ(resumed.state, SupervisorState::teleoperating);
+  EXPECT_EQ(resumed.record.device_gap_s, 0.0);
+  EXPECT_LT(std::abs(resumed.record.target_pose[0] - before.record.target_pose[0]), 0.0002);
+  const CycleResult later = run(teleop, 10);
+  EXPECT_NEAR(later.record.target_pose[0] - before.record.target_pose[0], 0.0011, 0.0003);
+}
+
+TEST_F(TeleoperatorFixture, ADeviceGapLongerThanTheTimeoutStopsAndLatches) {
+  Teleoperator teleop(link, ur10(), config);
+  run(teleop, 10);
+  link.sent.clear();
+  CycleResult r;
+  int cycles = 0;
+  do {
+    r = teleop.cycle(time, device_at({hand_x, 0, 0}, device::kButton1, device::ReadStatus::stale));
+    time += kTeleopDt;
+    ++cycles;
+  } while (r.state == SupervisorState::device_gap && cycles < 100);
+  EXPECT_EQ(cycles, 13);  // 12 × 8 ms = 96 ms < 0.1 s ≤ 104 ms
+  EXPECT_EQ(r.state, SupervisorState::device_stale);
+  EXPECT_TRUE(is_stop(link.sent.back()));
+  EXPECT_EQ(run(teleop, 5).state, SupervisorState::device_stale);  // back, clutch still held: latched
+  run(teleop, 1, 0);
+  EXPECT_EQ(run(teleop, 2).state, SupervisorState::teleoperating);
+}
+
+TEST_F(TeleoperatorFixture, AShortRobotGapKeepsStreamingAndResumes) {
+  Teleoperator teleop(link, ur10(), config);
+  run(teleop, 10);
+  link.sent.clear();
+  link.fresh = false;
+  EXPECT_EQ(run(teleop, 5).state, SupervisorState::robot_gap);
+  ASSERT_EQ(link.sent.size(), 5U);
+  for (const ur::Command& c : link.sent) EXPECT_FALSE(is_stop(c));
+  link.fresh = true;
+  EXPECT_EQ(run(teleop, 1).state, SupervisorState::teleoperating);
+  // A longer silence stops.
+  link.fresh = false;
+  EXPECT_EQ(run(teleop, 20).state, SupervisorState::robot_stale);
+  EXPECT_TRUE(is_stop(link.sent.back()));
+}
+
+TEST_F(TeleoperatorFixture, AGapWhileIdleIsNotRiddenOut) {
+  Teleoperator teleop(link, ur10(), config);
+  run(teleop, 3, 0);
+  const CycleResult r = teleop.cycle(time, device_at({hand_x, 0, 0}, 0, device::ReadStatus::stale));
+  EXPECT_EQ(r.state, SupervisorState::device_stale);
 }
 
 TEST_F(TeleoperatorFixture, ProtectiveStopPausesUntilTheOperatorReengages) {
@@ -140,6 +222,7 @@ TEST_F(TeleoperatorFixture, ProtectiveStopPausesUntilTheOperatorReengages) {
 
 TEST_F(TeleoperatorFixture, AlwaysEngagedDeviceResumesAfterRearm) {
   config.mapping.clutch_buttons = 0;
+  config.robot_timeout_s = 0.0;
   Teleoperator teleop(link, ur10(), config);
   run(teleop, 3, 0);
   link.fresh = false;
@@ -206,6 +289,7 @@ class ConstantSpeedl final : public Controller {
 };
 
 TEST_F(TeleoperatorFixture, RunsACustomControllerBehindTheSupervisor) {
+  config.robot_timeout_s = 0.0;
   auto owned = std::make_unique<ConstantSpeedl>();
   ConstantSpeedl* custom = owned.get();
   Teleoperator teleop(link, ur10(), config, std::move(owned));

@@ -28,6 +28,10 @@ struct CycleRecord {
   std::uint8_t send_status{0};   // ur::SendStatus
   double position_error_m{0.0};  // |target − actual|
   double rotation_error_rad{0.0};
+  // How long the device's samples and the robot's state have been missing (0 while fresh):
+  // from the last cycle that had them to this one.
+  double device_gap_s{0.0};
+  double robot_gap_s{0.0};
 };
 
 }  // namespace urteleop::telemetry

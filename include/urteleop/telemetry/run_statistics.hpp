@@ -39,6 +39,13 @@ struct RunSummary {
   std::array<std::uint64_t, 32> flag_cycles{};
   /// Cycles whose state (CycleRecord::state) was each supervisor state, by its number.
   std::array<std::uint64_t, 16> state_cycles{};
+  /// Gaps in the device's samples and in the robot's state (runs of cycles without fresh data
+  /// after some had come), whether ridden out or not, and the longest: from the last cycle with
+  /// fresh data to the last one without (one control period of resolution).
+  std::uint64_t device_gaps{0};
+  double longest_device_gap_s{0.0};
+  std::uint64_t robot_gaps{0};
+  double longest_robot_gap_s{0.0};
 };
 
 class RunStatistics {
@@ -69,6 +76,12 @@ class RunStatistics {
   std::uint64_t send_failures_{0};
   std::array<std::uint64_t, 32> flag_cycles_{};
   std::array<std::uint64_t, 16> state_cycles_{};
+  std::uint64_t device_gaps_{0};
+  std::uint64_t robot_gaps_{0};
+  double longest_device_gap_s_{0.0};
+  double longest_robot_gap_s_{0.0};
+  double previous_device_gap_s_{0.0};
+  double previous_robot_gap_s_{0.0};
   double first_time_s_{0.0};
   double last_time_s_{0.0};
   double sum_sq_error_m_{0.0};

@@ -117,6 +117,10 @@ class Mapping {
 
   /// Forgets the clutch state and the target; the next step starts from `robot_tcp`.
   void reset();
+  /// After a gap in the data (the target was held): the next engaged step anchors the device
+  /// where it is now and the robot side on the held target, so the target continues from
+  /// where it stood, at rest, whatever the hand did meanwhile.
+  void reanchor() noexcept { reanchor_ = engaged_; }
 
   /// One cycle. `robot_tcp`, `robot_q`: the robot's latest actual TCP pose and joints. For a
   /// rate device the sample's twist is the command; for an absolute device its pose.
@@ -126,6 +130,7 @@ class Mapping {
  private:
   MappingOutput hold(MappingOutput out, std::uint32_t flag) const;
   void widen_workspace_to(const Vec3& position_m);
+  void anchor_device(const device::DeviceSample& sample);
   Pose absolute_target(const device::DeviceSample& sample, double dt_s);
   Pose rate_target(const device::DeviceSample& sample, double dt_s) const;
   void limit(const Pose& wanted, const math::JointVector& robot_q, double dt_s, MappingOutput& out);
@@ -135,6 +140,7 @@ class Mapping {
 
   bool started_{false};
   bool engaged_{false};
+  bool reanchor_{false};
   Mat3 locked_rotation_{Mat3::Identity()};  // OrientationMode::locked
   // Captured on engage (indexing).
   Pose device_anchor_;

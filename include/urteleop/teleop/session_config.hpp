@@ -30,6 +30,9 @@ inline constexpr config::NumberRange kSpeedHeadroomRange{0.01, 1.0, ""};
 // Commands keep joints under this fraction of the model's joint speed limits.
 inline constexpr config::NumberRange kJointSpeedFractionRange{0.05, 0.95, ""};
 inline constexpr config::NumberRange kJointAccelerationRange{0.1, 100.0, "rad/s^2"};
+// Gaps shorter than these are ridden out (control.device_timeout_s, control.robot_timeout_s):
+// at least one 1 kHz device sample / 500 Hz state, and well below a run-ending state timeout.
+inline constexpr config::NumberRange kGapTimeoutRange{0.001, 1.0, "s"};
 // No fresh robot state for this long ends the run as a lost robot.
 inline constexpr config::NumberRange kStateTimeoutRange{0.05, 60.0, "s"};
 

@@ -22,6 +22,9 @@ enum class SupervisorState : std::uint8_t {
   robot_not_ready,    // protective stop, or the robot is not running: paused
   invalid_input,      // a non-finite number from the device, or an implausible robot state: stopped
   stopped,            // stop() was called: nothing more is sent but stopl
+  // Appended, so that the numbers in CSV logs keep their meaning.
+  device_gap,  // engaged, the device silent for less than its timeout: the last target held
+  robot_gap,   // engaged, robot state silent for less than its timeout: the last target held
 };
 std::string_view to_string(SupervisorState state);
 
@@ -31,12 +34,14 @@ struct SupervisorInputs {
   bool robot_finite{false};     // q, TCP pose and twist are all finite
   bool robot_plausible{false};  // StateCheck found it plausible (only asked when finite)
   bool robot_fresh{false};      // a new robot state since the last cycle
+  bool robot_gap_short{false};  // not fresh, but the last fresh state is younger than robot_timeout_s
   bool protective_stop{false};  // the robot reports a protective (or worse) stop
   bool robot_running{false};    // robot mode is running
   device::ReadStatus device_status{device::ReadStatus::no_sample};
-  bool device_valid{false};    // the sample says valid and every number in it is finite
-  bool has_clutch{true};       // a clutch button is configured (without: always engaged)
-  bool clutch_pressed{false};  // the clutch button is held (ignored without a clutch)
+  bool device_gap_short{false};  // stale, but the last fresh sample is younger than device_timeout_s
+  bool device_valid{false};      // the sample says valid and every number in it is finite
+  bool has_clutch{true};         // a clutch button is configured (without: always engaged)
+  bool clutch_pressed{false};    // the clutch button is held (ignored without a clutch)
 };
 
 /// This cycle's facts from the mapping, when the supervisor let it run.
@@ -50,6 +55,8 @@ enum class SupervisorAction : std::uint8_t {
   nothing,         // leave the pipeline alone and send nothing (beyond a requested stop)
   halt,            // a fault: reset mapping, controller and command guard
   run_mapping,     // run the mapping, then ask after_mapping()
+  hold,            // a short gap while engaged: controller → guard → send on the last target, its
+                   // feedforward ramped to zero; no mapping
   idle,            // not engaged: reset the command guard, send no motion
   run_controller,  // engaged: controller → command guard → send
 };
@@ -61,6 +68,9 @@ struct SupervisorDecision {
   /// Send stopl before anything else: a motion command went out since the last stopl. Report
   /// stop_sent() if the link took it (otherwise it is asked for again next cycle).
   bool send_stop{false};
+  /// With run_mapping after a gap: re-anchor the mapping on the held target (the hand moved
+  /// while the data was missing), so that nothing jumps.
+  bool reanchor{false};
 };
 
 /// Everything the supervisor remembers between cycles.
@@ -83,11 +93,14 @@ class Supervisor {
   SupervisorState state() const noexcept { return m_.state; }
 
   /// The gate before the mapping. In order: stopped → nothing; no robot state → nothing;
-  /// non-finite or implausible robot state → halt (invalid_input); stale robot state → halt
-  /// (robot_stale); protective stop or not running → halt (robot_not_ready; the robot has
-  /// stopped the arm itself, so no stopl); device not fresh → halt (device_stale); invalid
-  /// device sample → halt (invalid_input); a latched fault not yet re-engaged → nothing (the
-  /// fault's state is kept); otherwise run_mapping.
+  /// non-finite or implausible robot state → halt (invalid_input); stale robot state → hold
+  /// (robot_gap) when engaged, the gap short and the last state running without a protective
+  /// stop, else halt (robot_stale); protective stop or not running → halt (robot_not_ready;
+  /// the robot has stopped the arm itself, so no stopl); device stale → hold (device_gap) when
+  /// engaged and the gap short, device not fresh → halt (device_stale); invalid device sample
+  /// → halt (invalid_input); a latched fault not yet re-engaged → nothing (the fault's state is
+  /// kept); otherwise run_mapping, with reanchor after a gap. "Engaged" is the state
+  /// teleoperating, device_gap or robot_gap with no fault latched.
   SupervisorDecision step(const SupervisorInputs& in) noexcept;
   /// After run_mapping: an invalid sample → halt (invalid_input); not engaged → idle; engaged
   /// → run_controller (teleoperating).
@@ -109,6 +122,7 @@ class Supervisor {
 
  private:
   SupervisorDecision halt(SupervisorState reason) noexcept;
+  SupervisorDecision gap(SupervisorState reason) noexcept;
   SupervisorDecision hold(SupervisorAction action) const noexcept { return {m_.state, action, m_.moving}; }
 
   SupervisorMemory m_;

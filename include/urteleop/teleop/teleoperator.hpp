@@ -39,6 +39,14 @@ struct TeleoperatorConfig {
   double stop_acceleration_mps2{2.0};
   /// What makes a robot state implausible (an implausible state stops the arm like a NaN).
   StateCheckConfig state_check{};
+  /// A gap in the device's samples (counted from the last cycle that read a fresh one) shorter
+  /// than this is ridden out: the last target held, its feedforward ramped to zero, resumed
+  /// by itself when samples return. Longer: stopl, latched until the operator re-engages.
+  /// 0.1 s as MoveIt Servo's incoming_command_timeout (docs/TELEOP.md).
+  double device_timeout_s{0.1};
+  /// The same for the robot's state, counted from the last cycle the link called it fresh
+  /// (the link itself calls it stale after 10 controller periods).
+  double robot_timeout_s{0.1};
 };
 
 struct CycleResult {
@@ -81,6 +89,10 @@ class Teleoperator {
 
  private:
   bool send(const ur::Command& command, CycleResult& result) noexcept;
+  /// Controller → guard → send; false when the link refused the command (the cycle halted).
+  void drive(const ControlInput& control, CycleResult& result) noexcept;
+  /// How long the data has been missing at `now_s` (0 while fresh); notes fresh times.
+  void note_gaps(double now_s, bool device_fresh, bool robot_fresh, telemetry::CycleRecord& rec) noexcept;
   /// Carries out the supervisor's stop request and reset; records its state.
   void apply(const SupervisorDecision& decision, CycleResult& result) noexcept;
 
@@ -97,6 +109,12 @@ class Teleoperator {
   double previous_time_s_{-1.0};
   std::uint64_t cycles_{0};
   ur::RobotState robot_{};
+  // Gaps: the run times of the last cycles with fresh data (negative: none yet), and the last
+  // target the mapping gave, which a gap holds.
+  double device_fresh_s_{-1.0};
+  double robot_fresh_s_{-1.0};
+  math::Pose held_target_;
+  math::Twist held_twist_;
 };
 
 }  // namespace urteleop::teleop
