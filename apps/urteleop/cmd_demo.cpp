@@ -4,6 +4,7 @@
 #include "command.hpp"
 #include "session_options.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -46,7 +47,7 @@ Runner setup_demo(CLI::App& top) {
       } else {
         std::printf("%s", summary_text(report).c_str());
       }
-      return report.robot_lost.empty() ? exit_ok : exit_failure;
+      return session_exit_status(report);
     }
     SessionSetup paper = setup;
     paper.session.teleop.controller = teleop::ControllerKind::paper;
@@ -65,7 +66,7 @@ Runner setup_demo(CLI::App& top) {
     } else {
       std::printf("%s", compare_text(a, b).c_str());
     }
-    return a.robot_lost.empty() && b.robot_lost.empty() ? exit_ok : exit_failure;
+    return std::max(session_exit_status(a), session_exit_status(b));
   };
 }
 

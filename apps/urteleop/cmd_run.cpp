@@ -25,7 +25,7 @@ Runner setup_run(CLI::App& top) {
     } else {
       std::printf("%s", summary_text(report).c_str());
     }
-    return report.robot_lost.empty() ? exit_ok : exit_failure;
+    return session_exit_status(report);
   };
 }
 

@@ -205,6 +205,26 @@ nlohmann::json limited_cycles(const telemetry::RunSummary& s) {
 
 }  // namespace
 
+bool never_engaged(const SessionReport& report) {
+  const telemetry::RunSummary& s = report.result.summary;
+  return s.cycles > 0 && s.engaged_cycles == 0;
+}
+
+std::string stopped_early(const SessionReport& report) {
+  using teleop::SupervisorState;
+  if (!report.robot_lost.empty()) return report.robot_lost;
+  const SupervisorState state = report.result.final_state;
+  const bool latched = state == SupervisorState::device_stale || state == SupervisorState::robot_stale ||
+                       state == SupervisorState::robot_not_ready || state == SupervisorState::invalid_input;
+  if (!latched || never_engaged(report)) return {};
+  return std::string(teleop::to_string(state)) + " after " + fixed(report.result.summary.last_engaged_s, 2) +
+         " s engaged";
+}
+
+int session_exit_status(const SessionReport& report) {
+  return report.robot_lost.empty() && !never_engaged(report) ? exit_ok : exit_failure;
+}
+
 nlohmann::json summary_json(const SessionReport& report) {
   const telemetry::RunSummary& s = report.result.summary;
   const auto us = [](double seconds) { return seconds * 1e6; };
@@ -231,6 +251,10 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["max_error_rad"] = s.max_error_rad;
   j["peak_tcp_speed_mps"] = s.peak_tcp_speed_mps;
   j["peak_tcp_acceleration_mps2"] = s.peak_tcp_acceleration_mps2;
+  j["peak_jerk_mps3"] = s.peak_tcp_jerk_mps3;
+  j["engaged_cycles"] = s.engaged_cycles;
+  j["never_engaged"] = never_engaged(report);
+  if (const std::string why = stopped_early(report); !why.empty()) j["stopped_early"] = why;
   j["commands_sent"] = s.commands_sent;
   j["corrections"] = s.corrections;
   j["send_failures"] = s.send_failures;
@@ -266,6 +290,17 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   row("controller", [](const SessionReport& r) { return r.controller; });
   row("cycles",
       [&](const SessionReport& r) { return std::to_string(sum(r).cycles) + " (" + fixed(sum(r).rate_hz, 1) + " Hz)"; });
+  row("engaged", [&](const SessionReport& r) {
+    const double share = sum(r).cycles > 0
+                             ? 100.0 * static_cast<double>(sum(r).engaged_cycles) / static_cast<double>(sum(r).cycles)
+                             : 0.0;
+    return std::to_string(sum(r).engaged_cycles) + " cycles (" + fixed(share, 0) + " %)";
+  });
+  row("ran to the end", [](const SessionReport& r) {
+    if (never_engaged(r)) return std::string("never engaged");
+    const std::string why = stopped_early(r);
+    return why.empty() ? std::string("yes") : "NO: " + std::string(teleop::to_string(r.result.final_state));
+  });
   row("missed deadlines", [&](const SessionReport& r) { return std::to_string(sum(r).missed_deadlines); });
   row("period jitter p50/p99", [&](const SessionReport& r) {
     return fixed(sum(r).period_jitter.p50_s * 1e6, 0) + " / " + fixed(sum(r).period_jitter.p99_s * 1e6, 0) + " us";
@@ -288,6 +323,7 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   row("peak TCP speed", [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_speed_mps, 3) + " m/s"; });
   row("peak TCP acceleration",
       [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_acceleration_mps2, 2) + " m/s^2"; });
+  row("peak TCP jerk", [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_jerk_mps3, 1) + " m/s^3"; });
   row("device gaps (longest)", [&](const SessionReport& r) {
     return std::to_string(sum(r).device_gaps) + " (" + fixed(sum(r).longest_device_gap_s * 1e3, 1) + " ms)";
   });
@@ -311,6 +347,15 @@ std::string table(const std::vector<const SessionReport*>& reports) {
       }
       return std::string("0 cycles");
     });
+  }
+  for (const SessionReport* r : reports) {
+    if (never_engaged(*r)) {
+      out << "  the operator never engaged (" << r->controller
+          << "): no cycle teleoperated, nothing moved; a clutch that was never pressed? (a scripted device holds it "
+             "with clutch=always or clutch=A-B)\n";
+    } else if (const std::string why = stopped_early(*r); !why.empty()) {
+      out << "  stopped early (" << r->controller << "): " << why << "\n";
+    }
   }
   for (const SessionReport* r : reports) {
     if (!r->result.implausible_reason.empty()) {

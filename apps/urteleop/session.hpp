@@ -34,6 +34,14 @@ struct SessionReport {
 SessionReport run_session(const SessionSetup& setup, const SessionOutput& output,
                           const std::atomic<bool>& stop_requested);
 
+/// The run cycled but never teleoperated (a clutch never pressed): said in the summary, exit 1.
+bool never_engaged(const SessionReport& report);
+/// Why the run stopped before its end ("device-stale after 3.16 s engaged", the lost robot);
+/// empty when it ran to the end (engaged, idle with the clutch open, or stopped by its duration).
+std::string stopped_early(const SessionReport& report);
+/// exit_ok, or exit_failure for a lost robot or an operator who never engaged.
+int session_exit_status(const SessionReport& report);
+
 /// The summary as JSON (every key is documented in docs/TELEMETRY.md).
 nlohmann::json summary_json(const SessionReport& report);
 /// The summary for a person: a few aligned lines.

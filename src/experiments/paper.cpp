@@ -218,6 +218,7 @@ TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller
   m.rms_error_mrad = s.rms_error_rad * 1e3;
   m.max_error_mrad = s.max_error_rad * 1e3;
   m.peak_acceleration_mps2 = s.peak_tcp_acceleration_mps2;
+  m.peak_jerk_mps3 = s.peak_tcp_jerk_mps3;
   m.protective_stops = result.protective_stops;
   m.corrections = s.corrections;
   if (result.records.empty()) return run;
@@ -228,15 +229,8 @@ TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller
   m.actual_displacement_m = distance3(last.actual_pose, first.actual_pose);
   m.displacement_error_m = std::abs(m.expected_displacement_m - m.actual_displacement_m);
 
-  // Jerk from the reported TCP speed, differenced twice over the control period (in virtual
-  // time every control cycle sees a fresh controller state).
   StopCounter stops(kRestSpeedMps, kMovingSpeedMps, kMinStopDurationS);
   std::size_t window_start = 0;  // the record kTargetSpeedWindowS before this one
-  bool have_v = false;
-  bool have_a = false;
-  std::array<double, 3> v_prev{};
-  std::array<double, 3> a_prev{};
-  double t_prev = 0.0;
   for (const telemetry::CycleRecord& r : result.records) {
     // The target's speed over a window, not its instantaneous twist: the hand's sample noise
     // makes the latter read as motion while the hand holds still.
@@ -249,21 +243,6 @@ TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller
       run.tcp_speed.push_back({r.time_s, r.actual_twist[0], r.actual_twist[1], r.actual_twist[2], r.actual_twist[3],
                                r.actual_twist[4], r.actual_twist[5]});
     }
-    const std::array<double, 3> v{r.actual_twist[0], r.actual_twist[1], r.actual_twist[2]};
-    if (have_v) {
-      const double dt = r.time_s - t_prev;
-      if (!(dt > 0)) continue;
-      const std::array<double, 3> a{(v[0] - v_prev[0]) / dt, (v[1] - v_prev[1]) / dt, (v[2] - v_prev[2]) / dt};
-      if (have_a) {
-        const double jerk = std::hypot(a[0] - a_prev[0], a[1] - a_prev[1], a[2] - a_prev[2]) / dt;
-        m.peak_jerk_mps3 = std::max(m.peak_jerk_mps3, jerk);
-      }
-      a_prev = a;
-      have_a = true;
-    }
-    v_prev = v;
-    t_prev = r.time_s;
-    have_v = true;
   }
   m.stops = stops.stops();
   return run;

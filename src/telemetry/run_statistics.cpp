@@ -37,21 +37,34 @@ void RunStatistics::add(const CycleRecord& r, bool engaged) noexcept {
     max_error_rad_ = std::max(max_error_rad_, r.rotation_error_rad);
     final_error_m_ = r.position_error_m;
     final_error_rad_ = r.rotation_error_rad;
+    last_engaged_s_ = r.time_s;
   }
 
   const std::array<double, 3> v{r.actual_twist[0], r.actual_twist[1], r.actual_twist[2]};
   const double speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
   peak_speed_ = std::max(peak_speed_, speed);
-  if (have_previous_twist_ && r.time_s > previous_time_s_) {
-    const double dt = r.time_s - previous_time_s_;
-    const double dx = v[0] - previous_velocity_[0];
-    const double dy = v[1] - previous_velocity_[1];
-    const double dz = v[2] - previous_velocity_[2];
-    peak_acceleration_ = std::max(peak_acceleration_, std::sqrt(dx * dx + dy * dy + dz * dz) / dt);
+  // The controller's clock when the link gives one, else the cycle's.
+  const double stamp = r.robot_time_s > 0.0 ? r.robot_time_s : r.time_s;
+  if (!have_previous_twist_) {
+    previous_velocity_ = v;
+    previous_stamp_s_ = stamp;
+    have_previous_twist_ = true;
+  } else if (stamp > previous_stamp_s_) {  // else the same state again: nothing new
+    const double dt = stamp - previous_stamp_s_;
+    const std::array<double, 3> a{(v[0] - previous_velocity_[0]) / dt, (v[1] - previous_velocity_[1]) / dt,
+                                  (v[2] - previous_velocity_[2]) / dt};
+    peak_acceleration_ = std::max(peak_acceleration_, std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]));
+    if (have_previous_acceleration_) {
+      const double jx = a[0] - previous_acceleration_[0];
+      const double jy = a[1] - previous_acceleration_[1];
+      const double jz = a[2] - previous_acceleration_[2];
+      peak_jerk_ = std::max(peak_jerk_, std::sqrt(jx * jx + jy * jy + jz * jz) / dt);
+    }
+    previous_acceleration_ = a;
+    have_previous_acceleration_ = true;
+    previous_velocity_ = v;
+    previous_stamp_s_ = stamp;
   }
-  previous_velocity_ = v;
-  previous_time_s_ = r.time_s;
-  have_previous_twist_ = true;
 }
 
 RunSummary RunStatistics::summary() const noexcept {
@@ -75,6 +88,9 @@ RunSummary RunStatistics::summary() const noexcept {
   s.final_error_rad = final_error_rad_;
   s.peak_tcp_speed_mps = peak_speed_;
   s.peak_tcp_acceleration_mps2 = peak_acceleration_;
+  s.peak_tcp_jerk_mps3 = peak_jerk_;
+  s.engaged_cycles = tracked_;
+  s.last_engaged_s = last_engaged_s_;
   s.commands_sent = commands_;
   s.corrections = corrections_;
   s.flag_cycles = flag_cycles_;

@@ -39,7 +39,8 @@ std::string recording(const std::vector<std::string>& times) {
   std::string text =
       "time_s,x_m,y_m,z_m,rx_rad,ry_rad,rz_rad,vx_mps,vy_mps,vz_mps,wx_radps,wy_radps,wz_radps,"
       "buttons,valid\n";
-  for (const std::string& t : times) text += t + ",0,0,0,0,0,0,0,0,0,0,0,0,0,1\n";
+  // The clutch (button 1) held throughout: a run that never engaged would exit 1.
+  for (const std::string& t : times) text += t + ",0,0,0,0,0,0,0,0,0,0,0,0,1,1\n";
   return text;
 }
 
@@ -147,7 +148,7 @@ TEST(RunSafety, AReplayWithAnHourLongGapStopsOnSigint) {
 
 // Item 4: at the lowest rate, 1 Hz, Ctrl-C is not kept waiting for the next cycle.
 TEST(RunSafety, TheLowestRateStopsOnSigintWithinHalfASecond) {
-  ChildProcess run({"run", "--sim", "--rate", "1", "--duration", "0"});
+  ChildProcess run({"run", "--sim", "--rate", "1", "--duration", "0", "--device", "scripted:random,clutch=always"});
   ASSERT_TRUE(run.wait_for_text("teleoperating", 20s, true)) << run.err();
   std::this_thread::sleep_for(1300ms);  // between two cycles
   run.signal(SIGINT);

@@ -89,7 +89,7 @@ TEST(RunCli, SimFromTheFileStartsTheSimulatorAtTheFilesJoints) {
   // Checked against the model the file names, wherever the key is: UR3's wrist 3 turns without end.
   const auto [path, r] =
       run_with_config("sim-q.yaml", "robot:\n  sim: true\n  initial_q: [0, -1.57, 0, -1.57, 0, 100]\n  model: ur3\n",
-                      "--duration 0.2 --json --device scripted:line");
+                      "--duration 0.2 --json --device scripted:line,clutch=always");
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["robot"].get<std::string>().rfind("simulator (ur3, ", 0), 0U) << j["robot"];
@@ -109,8 +109,9 @@ TEST(RunCli, ShippedConfigsParse) {
 
 TEST(RunCli, SimRunWritesJsonSummaryAndCsvLog) {
   const std::string log = "/tmp/urteleop-cli-run-" + std::to_string(::getpid()) + ".csv";
-  const auto r =
-      run_cli("run --sim --device scripted:line,duration=1 --controller feedback --duration 1.5 --json --log " + log);
+  const auto r = run_cli(
+      "run --sim --device scripted:line,duration=1,clutch=always --controller feedback --duration 1.5 --json --log " +
+      log);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   for (const char* key :
@@ -158,6 +159,33 @@ TEST(RunCli, TextSummaryShowsSampleToSendLatency) {
   EXPECT_NE(r.out.find("sample-to-send max"), std::string::npos) << r.out;
 }
 
+TEST(RunCli, AnOperatorWhoNeverEngagedIsToldAndTheRunExitsOne) {
+  // The scripted operator holds no button unless told: the clutch (button 1) never closes.
+  const auto text = run_cli("run --sim --device scripted:line --duration 0.5");
+  EXPECT_EQ(text.status, 1) << text.err;
+  EXPECT_NE(text.out.find("the operator never engaged"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("never engaged"), std::string::npos) << text.out;
+  const auto json = run_cli("run --sim --device scripted:line --duration 0.5 --json");
+  EXPECT_EQ(json.status, 1) << json.err;
+  const nlohmann::json j = nlohmann::json::parse(json.out);
+  EXPECT_TRUE(j["never_engaged"].get<bool>());
+  EXPECT_EQ(j["engaged_cycles"].get<int>(), 0);
+  EXPECT_GT(j["cycles"].get<int>(), 0);
+  // Engaged: the run says so and exits 0; gaps are reported either way.
+  const auto ok = run_cli("run --sim --device scripted:line,clutch=always --duration 0.5 --json");
+  ASSERT_EQ(ok.status, 0) << ok.err;
+  const nlohmann::json k = nlohmann::json::parse(ok.out);
+  EXPECT_FALSE(k["never_engaged"].get<bool>());
+  EXPECT_GT(k["engaged_cycles"].get<int>(), 0);
+  EXPECT_FALSE(k.contains("stopped_early")) << ok.out;
+  for (const char* key : {"device_gaps", "robot_gaps"}) {
+    ASSERT_TRUE(k.contains(key)) << key;
+    EXPECT_GE(k[key]["count"].get<int>(), 0);
+    EXPECT_GE(k[key]["longest_s"].get<double>(), 0.0);
+  }
+  EXPECT_GE(k["peak_jerk_mps3"].get<double>(), 0.0);
+}
+
 TEST(DemoCli, ShortDemoPrintsASummary) {
   const auto r = run_cli("demo --duration 1");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -172,6 +200,20 @@ TEST(DemoCli, CompareRunsBothControllers) {
   ASSERT_EQ(j["runs"].size(), 2U);
   EXPECT_EQ(j["runs"][0]["controller"], "paper");
   EXPECT_EQ(j["runs"][1]["controller"], "feedback");
+  // The same time for both, each saying whether it stayed engaged.
+  EXPECT_NEAR(j["runs"][0]["duration_s"].get<double>(), j["runs"][1]["duration_s"].get<double>(), 0.1);
+  for (const nlohmann::json& run : j["runs"]) EXPECT_GT(run["engaged_cycles"].get<int>(), 0);
+}
+
+TEST(DemoCli, CompareMarksARunWhoseOperatorNeverEngaged) {
+  // The demo holds its clutch unless a file says otherwise.
+  const std::string path = write_temp("demo-clutch.yaml", "mapping:\n  clutch: button1\n");
+  const auto r = run_cli("demo --duration 0.5 --compare --device scripted:line --config " + path);
+  std::remove(path.c_str());
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.out.find("ran to the end"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the operator never engaged (paper)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the operator never engaged (feedback)"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -29,7 +29,12 @@ struct RunSummary {
   double max_error_rad{0.0};
   double final_error_rad{0.0};
   double peak_tcp_speed_mps{0.0};
+  // From the reported TCP speed, differenced over the controller's own time stamps, once per new
+  // state: a late or early control cycle changes neither.
   double peak_tcp_acceleration_mps2{0.0};
+  double peak_tcp_jerk_mps3{0.0};
+  std::uint64_t engaged_cycles{0};  // cycles whose tracking error counted (teleoperating)
+  double last_engaged_s{-1.0};      // run time of the last of them (negative: never engaged)
   std::uint64_t commands_sent{0};
   std::uint64_t corrections{0};
   std::uint64_t send_failures{0};
@@ -92,9 +97,13 @@ class RunStatistics {
   double final_error_rad_{0.0};
   double peak_speed_{0.0};
   double peak_acceleration_{0.0};
+  double peak_jerk_{0.0};
+  double last_engaged_s_{-1.0};
   bool have_previous_twist_{false};
+  bool have_previous_acceleration_{false};
   std::array<double, 3> previous_velocity_{};
-  double previous_time_s_{0.0};
+  std::array<double, 3> previous_acceleration_{};
+  double previous_stamp_s_{0.0};
   runtime::TimingStats jitter_;
   runtime::TimingStats cycle_time_;
   runtime::TimingStats sample_to_send_;
