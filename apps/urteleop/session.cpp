@@ -4,6 +4,7 @@
 
 #include "urteleop/device/spec.hpp"
 #include "urteleop/kinematics/kinematics.hpp"
+#include "urteleop/runtime/realtime.hpp"
 #include "urteleop/sim/server/server.hpp"
 #include "urteleop/ur/robot_client.hpp"
 
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -59,6 +61,18 @@ const char* safety_mode_name(ur::SafetyMode m) {
     default:
       return "STOP/FAULT";
   }
+}
+
+// Real-time priorities when asked: the control cycle above the threads that feed it.
+constexpr int kControlFifoPriority = 80;
+constexpr int kIoFifoPriority = 79;
+
+std::string refused(int error) { return "refused (" + std::string(std::strerror(error)) + ")"; }
+
+std::string grant_text(runtime::IoThread kind) {
+  const runtime::IoThreadGrant g = runtime::io_thread_grant(kind);
+  if (!g.started || g.priority == 0) return "not ours (an SDK's thread, or none)";
+  return g.error == 0 ? "SCHED_FIFO " + std::to_string(g.priority) : refused(g.error);
 }
 
 }  // namespace
@@ -111,6 +125,13 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
     report.robot = std::string(model.name) + " at " + config.robot.host;
   }
 
+  if (config.realtime) {
+    // Before the threads start: they ask for the priority first thing.
+    report.realtime.asked = true;
+    const int locked = runtime::lock_all_memory();
+    report.realtime.memory = locked == 0 ? "locked" : refused(locked);
+    runtime::set_io_thread_priority(config.fifo_priority > 0 ? std::max(1, config.fifo_priority - 1) : kIoFifoPriority);
+  }
   ur::RobotClient client(client_config);
   client.start();
   if (!output.quiet) std::fprintf(stderr, "connecting to %s ...\n", report.robot.c_str());
@@ -138,7 +159,7 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   rc.teleop = config.teleop;
   rc.duration_s = config.duration_s;
   rc.log_path = config.log_path;
-  rc.fifo_priority = config.fifo_priority;
+  rc.fifo_priority = config.fifo_priority > 0 ? config.fifo_priority : config.realtime ? kControlFifoPriority : 0;
   rc.robot_timeout_s = config.robot.state_timeout_s;
 
   const bool live = output.live_status && !output.quiet && ::isatty(STDERR_FILENO) != 0;
@@ -176,6 +197,11 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
                         (st.last_error_text().empty() ? "" : " (" + std::string(st.last_error_text()) + ")");
     std::fprintf(stderr, "%s: %s\n", output.command.c_str(), report.robot_lost.c_str());
     std::fflush(stderr);
+  }
+  if (config.realtime) {
+    report.realtime.device = grant_text(runtime::IoThread::device);
+    report.realtime.robot_io = grant_text(runtime::IoThread::robot_io);
+    runtime::set_io_thread_priority(0);
   }
   device->stop();
   client.stop();
@@ -265,6 +291,12 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["robot_gaps"] = {{"count", s.robot_gaps}, {"longest_s", s.longest_robot_gap_s}};
   if (!report.result.implausible_reason.empty()) j["implausible_state"] = report.result.implausible_reason;
   j["scheduling"] = report.result.scheduling;
+  if (report.realtime.asked) {
+    j["realtime"] = {{"control", report.result.scheduling},
+                     {"device", report.realtime.device},
+                     {"robot_io", report.realtime.robot_io},
+                     {"memory", report.realtime.memory}};
+  }
   if (!report.robot_lost.empty()) j["robot_lost"] = report.robot_lost;
   if (!report.result.log_path.empty()) j["log"] = report.result.log_path;
   return j;
@@ -301,6 +333,7 @@ std::string table(const std::vector<const SessionReport*>& reports) {
     const std::string why = stopped_early(r);
     return why.empty() ? std::string("yes") : "NO: " + std::string(teleop::to_string(r.result.final_state));
   });
+  row("scheduling", [](const SessionReport& r) { return r.result.scheduling; });
   row("missed deadlines", [&](const SessionReport& r) { return std::to_string(sum(r).missed_deadlines); });
   row("period jitter p50/p99", [&](const SessionReport& r) {
     return fixed(sum(r).period_jitter.p50_s * 1e6, 0) + " / " + fixed(sum(r).period_jitter.p99_s * 1e6, 0) + " us";
@@ -347,6 +380,12 @@ std::string table(const std::vector<const SessionReport*>& reports) {
       }
       return std::string("0 cycles");
     });
+  }
+  for (const SessionReport* r : reports) {
+    if (r->realtime.asked) {
+      out << "  realtime (" << r->controller << "): control " << r->result.scheduling << ", device "
+          << r->realtime.device << ", robot I/O " << r->realtime.robot_io << ", memory " << r->realtime.memory << "\n";
+    }
   }
   for (const SessionReport* r : reports) {
     if (never_engaged(*r)) {

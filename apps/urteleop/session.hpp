@@ -20,7 +20,16 @@ struct SessionOutput {
   std::string command{"run"};  // prefixes the lost-robot line
 };
 
+/// What `realtime` asked for and got (empty texts when it was not asked).
+struct RealtimeReport {
+  bool asked{false};
+  std::string memory;    // "locked" or "refused (reason)"
+  std::string device;    // "SCHED_FIFO 79", "refused (reason)", or "not ours" (an SDK's thread)
+  std::string robot_io;  // the robot client's I/O thread, the same way
+};
+
 struct SessionReport {
+  RealtimeReport realtime;
   teleop::RealtimeSessionResult result;
   std::string controller;
   std::string device;

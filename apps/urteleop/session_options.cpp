@@ -34,6 +34,9 @@ void add_session_options(CLI::App& app, SessionOptions& o, bool robot_options) {
       ->check(number_in(teleop::kDurationRange));
   app.add_option("--log", o.log, "write per-cycle telemetry to this CSV file (columns: docs/TELEMETRY.md)");
   app.add_flag("--json", o.json, "print the summary as JSON on stdout");
+  app.add_flag("--realtime", o.realtime,
+               "ask SCHED_FIFO for the control, device and robot I/O threads and lock memory (mlockall); what was "
+               "granted is in the summary, a refusal is not an error (control.realtime)");
 }
 
 SessionSetup resolve_session(const SessionOptions& o, SessionSetup base) {
@@ -63,6 +66,7 @@ SessionSetup resolve_session(const SessionOptions& o, SessionSetup base) {
   if (o.rate_hz) c.teleop.period_s = 1.0 / *o.rate_hz;
   if (o.duration_s) c.duration_s = *o.duration_s;
   if (!o.log.empty()) c.log_path = o.log;
+  if (o.realtime) c.realtime = true;
   try {
     device::check_device_spec(device::parse_device_spec(c.device));
   } catch (const device::SpecError& e) {

@@ -20,6 +20,7 @@ struct SessionOptions {
   std::optional<double> duration_s;
   std::string log;
   bool json{false};
+  bool realtime{false};
 };
 
 /// Adds --config, --device, --controller, --rate, --duration, --log, --json (and, for `run`,

@@ -1,4 +1,5 @@
 #include "urteleop/device/scripted.hpp"
+#include "urteleop/runtime/realtime.hpp"
 
 #include "device/text.hpp"
 #include "urteleop/math/lie.hpp"
@@ -242,7 +243,10 @@ TimedDevice::~TimedDevice() { stop(); }
 void TimedDevice::start() {
   if (running_.exchange(true)) return;
   const std::int64_t start_ns = steady_now_ns();
-  thread_ = std::thread([this, start_ns] { run(start_ns); });
+  thread_ = std::thread([this, start_ns] {
+    runtime::enter_io_thread(runtime::IoThread::device);
+    run(start_ns);
+  });
 }
 
 void TimedDevice::stop() {

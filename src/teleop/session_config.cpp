@@ -139,7 +139,8 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
                  "servo_gain",
                  "servo_lead",
                  "device_timeout_s",
-                 "robot_timeout_s"});
+                 "robot_timeout_s",
+                 "realtime"});
   ControllerConfigs& cc = c.teleop.controller_config;
   if (n["controller"]) {
     const std::string name = r.text(n["controller"], "control.controller");
@@ -155,6 +156,7 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   if (n["duration_s"]) c.duration_s = r.in_range(n["duration_s"], "control.duration_s", kDurationRange);
   if (n["stop_acceleration"])
     c.teleop.stop_acceleration_mps2 = r.positive(n["stop_acceleration"], "control.stop_acceleration");
+  if (n["realtime"]) c.realtime = r.boolean(n["realtime"], "control.realtime");
   if (n["device_timeout_s"]) {
     c.teleop.device_timeout_s = r.in_range(n["device_timeout_s"], "control.device_timeout_s", kGapTimeoutRange);
   }

@@ -4,6 +4,7 @@
 // descriptor, which the I/O thread retires before closing it (see ScriptHandle).
 
 #include "urteleop/ur/robot_client.hpp"
+#include "urteleop/runtime/realtime.hpp"
 
 #include "urteleop/runtime/clock.hpp"
 #include "urteleop/runtime/spsc_queue.hpp"
@@ -684,7 +685,10 @@ void RobotClient::start() {
   d.started = true;
   d.connection.store(ConnectionState::connecting, std::memory_order_release);
   asio::post(d.io, [&d] { d.begin_connect(); });
-  d.thread = std::thread([&d] { d.io.run(); });
+  d.thread = std::thread([&d] {
+    runtime::enter_io_thread(runtime::IoThread::robot_io);
+    d.io.run();
+  });
 }
 
 void RobotClient::stop() {

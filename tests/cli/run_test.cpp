@@ -186,6 +186,22 @@ TEST(RunCli, AnOperatorWhoNeverEngagedIsToldAndTheRunExitsOne) {
   EXPECT_GE(k["peak_jerk_mps3"].get<double>(), 0.0);
 }
 
+TEST(RunCli, RealtimeReportsWhatEachThreadWasGrantedAndNeverFails) {
+  const auto r = run_cli("run --sim --device scripted:line,clutch=always --duration 0.3 --json --realtime");
+  ASSERT_EQ(r.status, 0) << r.err;  // granted or refused, the run goes on
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("realtime")) << r.out;
+  for (const char* key : {"control", "device", "robot_io", "memory"}) {
+    ASSERT_TRUE(j["realtime"].contains(key)) << key;
+    const std::string v = j["realtime"][key].get<std::string>();
+    EXPECT_TRUE(v.rfind("SCHED_FIFO", 0) == 0 || v == "locked" || v.find("refused") != std::string::npos)
+        << key << ": " << v;
+  }
+  const auto plain = run_cli("run --sim --device scripted:line,clutch=always --duration 0.3 --json");
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_FALSE(nlohmann::json::parse(plain.out).contains("realtime"));
+}
+
 TEST(DemoCli, ShortDemoPrintsASummary) {
   const auto r = run_cli("demo --duration 1");
   ASSERT_EQ(r.status, 0) << r.err;

@@ -33,6 +33,23 @@ TEST(SessionConfig, RateBelowOneHzIsRefusedAsOnTheCommandLine) {
   EXPECT_NEAR(parse_session_config("control:\n  rate_hz: 1000\n", "x").rate_hz(), 1000.0, 1e-9);
 }
 
+TEST(SessionConfig, GapTimeoutsAndRealtimeAreRead) {
+  const SessionConfig c =
+      parse_session_config("control:\n  device_timeout_s: 0.05\n  robot_timeout_s: 0.2\n  realtime: true\n", "x");
+  EXPECT_EQ(c.teleop.device_timeout_s, 0.05);
+  EXPECT_EQ(c.teleop.robot_timeout_s, 0.2);
+  EXPECT_TRUE(c.realtime);
+  const SessionConfig d = parse_session_config("control:\n  rate_hz: 100\n", "x");
+  EXPECT_EQ(d.teleop.device_timeout_s, 0.1);
+  EXPECT_EQ(d.teleop.robot_timeout_s, 0.1);
+  EXPECT_FALSE(d.realtime);
+  EXPECT_EQ(error_of("control:\n  device_timeout_s: 2\n"),
+            "take.yaml:2: control.device_timeout_s: must be between 0.001 and 1 s, got 2");
+  EXPECT_EQ(error_of("control:\n  robot_timeout_s: 0\n"),
+            "take.yaml:2: control.robot_timeout_s: must be between 0.001 and 1 s, got 0");
+  EXPECT_EQ(error_of("control:\n  realtime: maybe\n").rfind("take.yaml:2: control.realtime: ", 0), 0U);
+}
+
 TEST(SessionConfig, DurationsThatWouldOverflowAreRefused) {
   EXPECT_EQ(error_of("control:\n  duration_s: 1e10\n"),
             "take.yaml:2: control.duration_s: must be between 0 and 1e+06 s, got 1e10");

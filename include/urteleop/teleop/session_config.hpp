@@ -55,6 +55,7 @@ struct SessionConfig {
   double duration_s{0.0};       // 0: until interrupted (Ctrl-C)
   std::string log_path{};       // CSV telemetry; empty: none
   int fifo_priority{0};         // SCHED_FIFO priority of the control thread; 0: default policy
+  bool realtime{false};         // SCHED_FIFO for control, device and robot I/O threads, mlockall
 
   double rate_hz() const { return 1.0 / teleop.period_s; }
 };

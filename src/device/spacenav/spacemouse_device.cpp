@@ -4,6 +4,7 @@
 
 #include "device/backends.hpp"
 #include "urteleop/device/spacemouse.hpp"
+#include "urteleop/runtime/realtime.hpp"
 
 #include <spnav.h>
 
@@ -32,7 +33,10 @@ class SpaceMouseDevice final : public InputDevice {
     if (running_.load()) return;
     if (spnav_open() == -1) throw std::runtime_error(std::string("spacemouse: ") + kNoDaemon);
     running_.store(true);
-    thread_ = std::thread([this] { run(); });
+    thread_ = std::thread([this] {
+      runtime::enter_io_thread(runtime::IoThread::device);
+      run();
+    });
   }
 
   void stop() override {
