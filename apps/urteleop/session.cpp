@@ -275,6 +275,12 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["final_error_rad"] = s.final_error_rad;
   j["rms_error_rad"] = s.rms_error_rad;
   j["max_error_rad"] = s.max_error_rad;
+  j["raw_final_error_mm"] = s.raw_final_error_mm;
+  j["raw_rms_error_mm"] = s.raw_rms_error_mm;
+  j["raw_max_error_mm"] = s.raw_max_error_mm;
+  j["raw_final_error_rad"] = s.raw_final_error_rad;
+  j["raw_rms_error_rad"] = s.raw_rms_error_rad;
+  j["raw_max_error_rad"] = s.raw_max_error_rad;
   j["peak_tcp_speed_mps"] = s.peak_tcp_speed_mps;
   j["peak_tcp_acceleration_mps2"] = s.peak_tcp_acceleration_mps2;
   j["peak_jerk_mps3"] = s.peak_tcp_jerk_mps3;
@@ -352,6 +358,12 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   });
   row("tracking error max", [&](const SessionReport& r) {
     return fixed(sum(r).max_error_mm, 3) + " mm " + fixed(sum(r).max_error_rad, 4) + " rad";
+  });
+  row("error vs raw target rms", [&](const SessionReport& r) {
+    return fixed(sum(r).raw_rms_error_mm, 3) + " mm " + fixed(sum(r).raw_rms_error_rad, 4) + " rad";
+  });
+  row("error vs raw target final", [&](const SessionReport& r) {
+    return fixed(sum(r).raw_final_error_mm, 3) + " mm " + fixed(sum(r).raw_final_error_rad, 4) + " rad";
   });
   row("peak TCP speed", [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_speed_mps, 3) + " m/s"; });
   row("peak TCP acceleration",

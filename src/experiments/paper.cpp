@@ -179,7 +179,7 @@ const std::array<PaperTable2Row, 5>& paper_table2() {
 }
 
 TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller, double rate_hz,
-                     const PaperOptions& options, bool keep_tcp_speed) {
+                     const PaperOptions& options, bool keep_tcp_speed, bool filter_target) {
   std::string profile_text = motion.profile;
   if (motion.profile.starts_with("random")) profile_text += ",seed=" + std::to_string(options.seed);
   auto profile = device::make_profile(profile_text);
@@ -202,6 +202,7 @@ TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller
   config.teleop.mapping.clutch_buttons = 0;  // the scripted hand holds no button: always engaged
   config.teleop.mapping.filter_cutoff_hz = options.filter_cutoff_hz;
   config.teleop.controller = controller;
+  config.teleop.target_filter.enabled = filter_target;
   config.duration_s = motion_s + options.settle_s;
   const VirtualRunResult result = run_virtual(op, config);
 
@@ -276,16 +277,22 @@ PaperResults run_paper_experiments(const PaperOptions& options,
   }
   for (const MotionSpec& motion : paper_motions()) {
     step("Table 2: " + motion.name);
-    results.table2.push_back(
-        run_teleop(motion, teleop::ControllerKind::paper_speedl_only, options.paper_rate_hz, options));
+    results.table2.push_back(run_teleop(motion, teleop::ControllerKind::paper_speedl_only, options.paper_rate_hz,
+                                        options,
+                                        /*keep_tcp_speed=*/false, /*filter_target=*/false));
   }
   step("Fig. 5: random");
   results.fig5 = run_teleop(compared_motions().back(), teleop::ControllerKind::paper, options.paper_rate_hz, options,
-                            /*keep_tcp_speed=*/true);
+                            /*keep_tcp_speed=*/true, /*filter_target=*/false);
   for (const MotionSpec& motion : motions) {
     for (teleop::ControllerKind controller : results.compared_controllers) {
       step("compare: " + motion.name + ", " + std::string(teleop::to_string(controller)));
-      results.comparison.push_back(run_teleop(motion, controller, results.controller_rate_hz, options));
+      // The paper's controllers as the paper ran them, on the raw target; the others track the
+      // filtered one.
+      const bool paper_controller =
+          controller == teleop::ControllerKind::paper || controller == teleop::ControllerKind::paper_speedl_only;
+      results.comparison.push_back(run_teleop(motion, controller, results.controller_rate_hz, options,
+                                              /*keep_tcp_speed=*/false, /*filter_target=*/!paper_controller));
     }
   }
   if (progress) progress(total, total, "done");

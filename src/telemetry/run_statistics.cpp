@@ -38,6 +38,12 @@ void RunStatistics::add(const CycleRecord& r, bool engaged) noexcept {
     final_error_m_ = r.position_error_m;
     final_error_rad_ = r.rotation_error_rad;
     last_engaged_s_ = r.time_s;
+    raw_sum_sq_m_ += r.raw_position_error_m * r.raw_position_error_m;
+    raw_sum_sq_rad_ += r.raw_rotation_error_rad * r.raw_rotation_error_rad;
+    raw_max_m_ = std::max(raw_max_m_, r.raw_position_error_m);
+    raw_max_rad_ = std::max(raw_max_rad_, r.raw_rotation_error_rad);
+    raw_final_m_ = r.raw_position_error_m;
+    raw_final_rad_ = r.raw_rotation_error_rad;
   }
 
   const std::array<double, 3> v{r.actual_twist[0], r.actual_twist[1], r.actual_twist[2]};
@@ -81,11 +87,17 @@ RunSummary RunStatistics::summary() const noexcept {
   if (tracked_ > 0) {
     s.rms_error_mm = 1e3 * std::sqrt(sum_sq_error_m_ / static_cast<double>(tracked_));
     s.rms_error_rad = std::sqrt(sum_sq_error_rad_ / static_cast<double>(tracked_));
+    s.raw_rms_error_mm = 1e3 * std::sqrt(raw_sum_sq_m_ / static_cast<double>(tracked_));
+    s.raw_rms_error_rad = std::sqrt(raw_sum_sq_rad_ / static_cast<double>(tracked_));
   }
   s.max_error_mm = 1e3 * max_error_m_;
   s.max_error_rad = max_error_rad_;
   s.final_error_mm = 1e3 * final_error_m_;
   s.final_error_rad = final_error_rad_;
+  s.raw_max_error_mm = 1e3 * raw_max_m_;
+  s.raw_max_error_rad = raw_max_rad_;
+  s.raw_final_error_mm = 1e3 * raw_final_m_;
+  s.raw_final_error_rad = raw_final_rad_;
   s.peak_tcp_speed_mps = peak_speed_;
   s.peak_tcp_acceleration_mps2 = peak_acceleration_;
   s.peak_tcp_jerk_mps3 = peak_jerk_;

@@ -73,10 +73,27 @@ void read_limits(const YamlReader& r, const YAML::Node& n, MotionLimits& l) {
   }
 }
 
-void read_mapping(const YamlReader& r, const YAML::Node& n, MappingConfig& m) {
+void read_smoothing(const YamlReader& r, const YAML::Node& n, TargetFilterConfig& f) {
+  r.expect_keys(n, "mapping.smoothing",
+                {"enabled", "speed", "acceleration", "jerk", "angular_speed", "angular_acceleration", "angular_jerk",
+                 "time_constant_s"});
+  if (n["enabled"]) f.enabled = r.boolean(n["enabled"], "mapping.smoothing.enabled");
+  const auto pos = [&](const char* key, double& out) {
+    if (n[key]) out = r.positive(n[key], std::string("mapping.smoothing.") + key);
+  };
+  pos("speed", f.linear.speed);
+  pos("acceleration", f.linear.acceleration);
+  pos("jerk", f.linear.jerk);
+  pos("angular_speed", f.angular.speed);
+  pos("angular_acceleration", f.angular.acceleration);
+  pos("angular_jerk", f.angular.jerk);
+  pos("time_constant_s", f.time_constant_s);
+}
+
+void read_mapping(const YamlReader& r, const YAML::Node& n, MappingConfig& m, TargetFilterConfig& f) {
   r.expect_keys(n, "mapping",
                 {"scale", "device_to_robot", "orientation", "clutch", "deadband_mm", "deadband_rad", "filter_hz",
-                 "workspace", "limits", "check_reachability", "rate_linear_scale", "rate_angular_scale"});
+                 "workspace", "limits", "check_reachability", "rate_linear_scale", "rate_angular_scale", "smoothing"});
   if (n["scale"]) m.translation_scale = r.positive(n["scale"], "mapping.scale");
   if (n["device_to_robot"]) {
     const auto rv = r.numbers<3>(n["device_to_robot"], "mapping.device_to_robot");
@@ -113,6 +130,7 @@ void read_mapping(const YamlReader& r, const YAML::Node& n, MappingConfig& m) {
     }
   }
   if (n["limits"]) read_limits(r, n["limits"], m.limits);
+  if (n["smoothing"]) read_smoothing(r, n["smoothing"], f);
 }
 
 void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
@@ -221,7 +239,7 @@ SessionConfig parse_session_config(const std::string& yaml_text, const std::stri
     if (root["robot"]) read_robot(r, root["robot"], base, robot_keys_read_elsewhere);
     if (root["device"]) read_device(r, root["device"], base);
     if (root["control"]) read_control(r, root["control"], base);
-    if (root["mapping"]) read_mapping(r, root["mapping"], base.teleop.mapping);
+    if (root["mapping"]) read_mapping(r, root["mapping"], base.teleop.mapping, base.teleop.target_filter);
     if (const YAML::Node log = root["log"]) {
       r.expect_keys(log, "log", {"csv"});
       if (log["csv"]) base.log_path = r.text(log["csv"], "log.csv");

@@ -35,6 +35,7 @@ Teleoperator::Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& ki
       kinematics_(&kinematics),
       config_(config),
       mapping_(config.mapping, kinematics),
+      filter_(config.target_filter),
       controller_(std::move(controller)),
       guard_(kinematics, config.mapping.limits),
       state_check_(kinematics, config.state_check) {
@@ -84,6 +85,21 @@ void Teleoperator::note_gaps(double now_s, bool device_fresh, bool robot_fresh, 
   if (robot_fresh) robot_fresh_s_ = now_s;
   rec.device_gap_s = device_fresh_s_ >= 0.0 ? now_s - device_fresh_s_ : 0.0;
   rec.robot_gap_s = robot_fresh_s_ >= 0.0 ? now_s - robot_fresh_s_ : 0.0;
+}
+
+void Teleoperator::track(const math::Pose& raw, const math::Twist& raw_twist, const math::Pose& tcp, double dt,
+                         ControlInput& control, telemetry::CycleRecord& rec) noexcept {
+  // Both were checked finite (the mapping's output, or the held copy of it).
+  const FilteredTarget& f = filter_.step(raw, raw_twist, dt);
+  control.target = f.pose;
+  control.target_twist = f.twist;
+  rec.raw_target_pose = math::to_ur_pose_near(raw, robot_.tcp_pose);
+  rec.raw_position_error_m = math::position_distance(raw, tcp);
+  rec.raw_rotation_error_rad = math::rotation_distance(raw, tcp);
+  rec.target_pose = math::to_ur_pose_near(f.pose, robot_.tcp_pose);
+  rec.target_twist = to_array(f.twist);
+  rec.position_error_m = math::position_distance(f.pose, tcp);
+  rec.rotation_error_rad = math::rotation_distance(f.pose, tcp);
 }
 
 void Teleoperator::drive(const ControlInput& control, CycleResult& result) noexcept {
@@ -180,12 +196,7 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
     };
     held_twist_ = {fade(held_twist_.linear_mps, lim.linear_acceleration_mps2),
                    fade(held_twist_.angular_radps, lim.angular_acceleration_radps2)};
-    rec.target_pose = math::to_ur_pose_near(held_target_, robot_.tcp_pose);
-    rec.target_twist = to_array(held_twist_);
-    rec.position_error_m = math::position_distance(held_target_, tcp);
-    rec.rotation_error_rad = math::rotation_distance(held_target_, tcp);
-    control.target = held_target_;
-    control.target_twist = held_twist_;
+    track(held_target_, held_twist_, tcp, dt, control, rec);
     drive(control, result);
     return result;
   }
@@ -194,10 +205,10 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   if (decision.reanchor) mapping_.reanchor();
   const MappingOutput mapped = mapping_.step(device.sample, device.kind, tcp, robot_.q, dt);
   rec.mapping_flags = mapped.flags;
-  rec.target_pose = math::to_ur_pose_near(mapped.target, robot_.tcp_pose);
-  rec.target_twist = to_array(mapped.target_twist);
-  rec.position_error_m = math::position_distance(mapped.target, tcp);
-  rec.rotation_error_rad = math::rotation_distance(mapped.target, tcp);
+  // Not engaged, the filter rests on the mapping's target (the arm's pose); on engage it starts
+  // there, at rest.
+  if (!mapped.engaged || mapped.just_engaged) filter_.reset(mapped.target);
+  track(mapped.target, mapped.target_twist, tcp, dt, control, rec);
   held_target_ = mapped.target;
   held_twist_ = mapped.target_twist;
   decision = supervisor_.after_mapping(
@@ -206,8 +217,6 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   if (decision.action != SupervisorAction::run_controller) return result;
 
   control.just_engaged = mapped.just_engaged;
-  control.target = mapped.target;
-  control.target_twist = mapped.target_twist;
   if (mapped.just_engaged) guard_.reset();
   drive(control, result);
   return result;

@@ -24,7 +24,7 @@ struct MotionRun {
 };
 
 MotionRun run_motion(const std::string& motion, teleop::ControllerKind controller,
-                     const device::ScriptedTiming& timing = {}, double settle_s = 2.0) {
+                     const device::ScriptedTiming& timing = {}, double settle_s = 2.0, bool filter_target = true) {
   auto profile = device::make_profile(motion);
   MotionRun run;
   run.motion_duration_s = profile->duration_s();
@@ -33,6 +33,7 @@ MotionRun run_motion(const std::string& motion, teleop::ControllerKind controlle
   config.teleop.period_s = kAcceptancePeriod;
   config.teleop.mapping.clutch_buttons = 0;
   config.teleop.controller = controller;
+  config.teleop.target_filter.enabled = filter_target;
   config.duration_s = run.motion_duration_s + settle_s;
   run.result = run_virtual(op, config);
   return run;
@@ -76,7 +77,8 @@ TEST(Acceptance, SpeedlOnlyDriftsByMillimetresGrowingWithSpeedAndSharpness) {
   hand.rot_noise_rad = 0.0002;
   double drift[6] = {};
   for (int i = 0; i < 6; ++i) {
-    const MotionRun run = run_motion(kMotions[i], teleop::ControllerKind::paper_speedl_only, hand);
+    // The paper's stream: the raw target, no target filter.
+    const MotionRun run = run_motion(kMotions[i], teleop::ControllerKind::paper_speedl_only, hand, 2.0, false);
     drift[i] = run.result.summary.final_error_mm;
     EXPECT_GT(drift[i], 0.5) << kMotions[i];
     EXPECT_EQ(run.result.protective_stops, 0U);

@@ -50,6 +50,20 @@ TEST(SessionConfig, GapTimeoutsAndRealtimeAreRead) {
   EXPECT_EQ(error_of("control:\n  realtime: maybe\n").rfind("take.yaml:2: control.realtime: ", 0), 0U);
 }
 
+TEST(SessionConfig, TheTargetFilterIsConfiguredUnderMappingSmoothing) {
+  const SessionConfig c = parse_session_config(
+      "mapping:\n  smoothing:\n    jerk: 10\n    angular_jerk: 40\n    speed: 0.2\n    time_constant_s: 0.08\n", "x");
+  EXPECT_EQ(c.teleop.target_filter.linear.jerk, 10.0);
+  EXPECT_EQ(c.teleop.target_filter.angular.jerk, 40.0);
+  EXPECT_EQ(c.teleop.target_filter.linear.speed, 0.2);
+  EXPECT_EQ(c.teleop.target_filter.time_constant_s, 0.08);
+  EXPECT_TRUE(c.teleop.target_filter.enabled);
+  EXPECT_FALSE(parse_session_config("mapping:\n  smoothing:\n    enabled: false\n", "x").teleop.target_filter.enabled);
+  EXPECT_EQ(error_of("mapping:\n  smoothing:\n    jerk: -1\n"),
+            "take.yaml:3: mapping.smoothing.jerk: must be > 0, got -1");
+  EXPECT_EQ(error_of("mapping:\n  smoothing:\n    snap: 1\n").rfind("take.yaml:3: ", 0), 0U);
+}
+
 TEST(SessionConfig, DurationsThatWouldOverflowAreRefused) {
   EXPECT_EQ(error_of("control:\n  duration_s: 1e10\n"),
             "take.yaml:2: control.duration_s: must be between 0 and 1e+06 s, got 1e10");

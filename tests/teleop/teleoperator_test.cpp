@@ -135,22 +135,17 @@ TEST_F(TeleoperatorFixture, AShortDeviceGapHoldsTheTargetFadesTheFeedforwardAndR
   }
   const CycleResult before = run(teleop, 1);
   link.sent.clear();
-  double previous_ff = before.record.target_twist[0];
-  ASSERT_GT(previous_ff, 0.005);
+  ASSERT_GT(before.record.target_twist[0], 0.005);
   for (int k = 0; k < 12; ++k) {
     const CycleResult r = teleop.cycle(time, device_at({hand_x, 0, 0}, device::kButton1, device::ReadStatus::stale));
     time += kTeleopDt;
     hand_x += 0.003;  // the hand keeps going (fast) while its samples are missing
     EXPECT_EQ(r.state, SupervisorState::device_gap) << k;
     EXPECT_NEAR(r.record.device_gap_s, (k + 1) * kTeleopDt, 1e-9);
-    // The target stands where it was; its feedforward falls at most at the acceleration limit.
-    EXPECT_EQ(r.record.target_pose, before.record.target_pose) << k;
-    EXPECT_LE(r.record.target_twist[0], previous_ff);
-    EXPECT_GE(r.record.target_twist[0],
-              previous_ff - config.mapping.limits.linear_acceleration_mps2 * kTeleopDt - 1e-12);
-    previous_ff = r.record.target_twist[0];
+    // The mapping's target stands where it was; the filtered one comes to rest on it.
+    EXPECT_EQ(r.record.raw_target_pose, before.record.raw_target_pose) << k;
+    EXPECT_LE(std::abs(r.record.target_pose[0] - before.record.raw_target_pose[0]), 0.0005) << k;
   }
-  EXPECT_EQ(previous_ff, 0.0);  // 12.5 mm/s fades in one cycle at 1.5 m/s²
   ASSERT_EQ(link.sent.size(), 12U);
   for (const ur::Command& c : link.sent) EXPECT_EQ(c.kind, ur::CommandKind::speedl);  // no stopl
   // Fresh samples with the clutch held: resumes by itself, the target continuing from where it
@@ -158,9 +153,10 @@ TEST_F(TeleoperatorFixture, AShortDeviceGapHoldsTheTargetFadesTheFeedforwardAndR
   const CycleResult resumed = run(teleop, 1);
   EXPECT_EQ(resumed.state, SupervisorState::teleoperating);
   EXPECT_EQ(resumed.record.device_gap_s, 0.0);
-  EXPECT_LT(std::abs(resumed.record.target_pose[0] - before.record.target_pose[0]), 0.0002);
+  EXPECT_LT(std::abs(resumed.record.raw_target_pose[0] - before.record.raw_target_pose[0]), 0.0002);
+  EXPECT_LT(std::abs(resumed.record.target_pose[0] - before.record.raw_target_pose[0]), 0.0005);
   const CycleResult later = run(teleop, 10);
-  EXPECT_NEAR(later.record.target_pose[0] - before.record.target_pose[0], 0.0011, 0.0003);
+  EXPECT_NEAR(later.record.raw_target_pose[0] - before.record.raw_target_pose[0], 0.0011, 0.0003);
 }
 
 TEST_F(TeleoperatorFixture, ADeviceGapLongerThanTheTimeoutStopsAndLatches) {

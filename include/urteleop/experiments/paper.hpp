@@ -112,9 +112,10 @@ struct TeleopRun {
 };
 
 /// One teleoperation run in virtual time: the motion from a scripted hand, the controller at
-/// `rate_hz`, the simulated arm of `options`.
+/// `rate_hz`, the simulated arm of `options`. `filter_target` false: the controller gets the
+/// mapping's raw target, as the paper's Algorithm 1 did (Table 2 and Fig. 5).
 TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller, double rate_hz,
-                     const PaperOptions& options, bool keep_tcp_speed = false);
+                     const PaperOptions& options, bool keep_tcp_speed = false, bool filter_target = true);
 
 /// The TCP's linear speed below this counts as at rest (stops, and the TCP stop count).
 inline constexpr double kRestSpeedMps = 0.001;

@@ -16,9 +16,10 @@ struct CycleRecord {
   double cycle_time_s{0.0};             // time spent in the cycle
   std::array<double, 6> device_pose{};  // device base frame: m, rotation vector
   std::uint32_t device_buttons{0};
-  std::array<double, 6> target_pose{};  // robot base frame
+  std::array<double, 6> target_pose{};  // robot base frame: what the controllers track (filtered)
   std::array<double, 6> target_twist{};
-  std::array<double, 6> actual_pose{};  // the robot's latest TCP pose
+  std::array<double, 6> raw_target_pose{};  // the mapping's target before the target filter
+  std::array<double, 6> actual_pose{};      // the robot's latest TCP pose
   std::array<double, 6> actual_twist{};
   double robot_time_s{0.0};         // the controller's clock stamped on that state (0: none yet)
   std::uint8_t command_kind{255};   // ur::CommandKind, 255 = nothing sent
@@ -29,6 +30,8 @@ struct CycleRecord {
   std::uint8_t send_status{0};   // ur::SendStatus
   double position_error_m{0.0};  // |target − actual|
   double rotation_error_rad{0.0};
+  double raw_position_error_m{0.0};  // |raw target − actual|
+  double raw_rotation_error_rad{0.0};
   // How long the device's samples and the robot's state have been missing (0 while fresh):
   // from the last cycle that had them to this one.
   double device_gap_s{0.0};

@@ -28,6 +28,13 @@ struct RunSummary {
   double rms_error_rad{0.0};
   double max_error_rad{0.0};
   double final_error_rad{0.0};
+  // The same against the mapping's raw target, before the target filter.
+  double raw_rms_error_mm{0.0};
+  double raw_max_error_mm{0.0};
+  double raw_final_error_mm{0.0};
+  double raw_rms_error_rad{0.0};
+  double raw_max_error_rad{0.0};
+  double raw_final_error_rad{0.0};
   double peak_tcp_speed_mps{0.0};
   // From the reported TCP speed, differenced over the controller's own time stamps, once per new
   // state: a late or early control cycle changes neither.
@@ -95,6 +102,12 @@ class RunStatistics {
   double max_error_rad_{0.0};
   double final_error_m_{0.0};
   double final_error_rad_{0.0};
+  double raw_sum_sq_m_{0.0};
+  double raw_sum_sq_rad_{0.0};
+  double raw_max_m_{0.0};
+  double raw_max_rad_{0.0};
+  double raw_final_m_{0.0};
+  double raw_final_rad_{0.0};
   double peak_speed_{0.0};
   double peak_acceleration_{0.0};
   double peak_jerk_{0.0};

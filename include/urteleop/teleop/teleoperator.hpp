@@ -13,6 +13,7 @@
 #include "urteleop/teleop/mapping.hpp"
 #include "urteleop/teleop/state_check.hpp"
 #include "urteleop/teleop/supervisor.hpp"
+#include "urteleop/teleop/target_filter.hpp"
 #include "urteleop/ur/robot_link.hpp"
 
 #include <cstdint>
@@ -31,6 +32,8 @@ struct DeviceInput {
 struct TeleoperatorConfig {
   double period_s{0.008};
   MappingConfig mapping{};
+  /// Between the mapping and the controllers: the controllers track the filtered target.
+  TargetFilterConfig target_filter{};
   /// The built-in controller the convenience constructor makes (make_controller); a
   /// Teleoperator given its own controller ignores both.
   ControllerKind controller{ControllerKind::feedback};
@@ -93,6 +96,9 @@ class Teleoperator {
   void drive(const ControlInput& control, CycleResult& result) noexcept;
   /// How long the data has been missing at `now_s` (0 while fresh); notes fresh times.
   void note_gaps(double now_s, bool device_fresh, bool robot_fresh, telemetry::CycleRecord& rec) noexcept;
+  /// Filters the mapping's target (`raw`, moving at `raw_twist`) into `control` and the record.
+  void track(const math::Pose& raw, const math::Twist& raw_twist, const math::Pose& tcp, double dt,
+             ControlInput& control, telemetry::CycleRecord& rec) noexcept;
   /// Carries out the supervisor's stop request and reset; records its state.
   void apply(const SupervisorDecision& decision, CycleResult& result) noexcept;
 
@@ -100,6 +106,7 @@ class Teleoperator {
   const kinematics::Kinematics* kinematics_;
   TeleoperatorConfig config_;
   Mapping mapping_;
+  TargetFilter filter_;
   std::unique_ptr<Controller> controller_;
   CommandGuard guard_;
   StateCheck state_check_;
