@@ -31,19 +31,11 @@ void RunStatistics::add(const CycleRecord& r, bool engaged) noexcept {
 
   if (engaged) {
     ++tracked_;
-    sum_sq_error_m_ += r.position_error_m * r.position_error_m;
-    sum_sq_error_rad_ += r.rotation_error_rad * r.rotation_error_rad;
-    max_error_m_ = std::max(max_error_m_, r.position_error_m);
-    max_error_rad_ = std::max(max_error_rad_, r.rotation_error_rad);
-    final_error_m_ = r.position_error_m;
-    final_error_rad_ = r.rotation_error_rad;
+    error_m_.add(r.position_error_m);
+    error_rad_.add(r.rotation_error_rad);
+    raw_error_m_.add(r.raw_position_error_m);
+    raw_error_rad_.add(r.raw_rotation_error_rad);
     last_engaged_s_ = r.time_s;
-    raw_sum_sq_m_ += r.raw_position_error_m * r.raw_position_error_m;
-    raw_sum_sq_rad_ += r.raw_rotation_error_rad * r.raw_rotation_error_rad;
-    raw_max_m_ = std::max(raw_max_m_, r.raw_position_error_m);
-    raw_max_rad_ = std::max(raw_max_rad_, r.raw_rotation_error_rad);
-    raw_final_m_ = r.raw_position_error_m;
-    raw_final_rad_ = r.raw_rotation_error_rad;
   }
 
   const std::array<double, 3> v{r.actual_twist[0], r.actual_twist[1], r.actual_twist[2]};
@@ -85,19 +77,19 @@ RunSummary RunStatistics::summary() const noexcept {
   s.cycle_time = cycle_time_.summary();
   s.sample_to_send = sample_to_send_.summary();
   if (tracked_ > 0) {
-    s.rms_error_mm = 1e3 * std::sqrt(sum_sq_error_m_ / static_cast<double>(tracked_));
-    s.rms_error_rad = std::sqrt(sum_sq_error_rad_ / static_cast<double>(tracked_));
-    s.raw_rms_error_mm = 1e3 * std::sqrt(raw_sum_sq_m_ / static_cast<double>(tracked_));
-    s.raw_rms_error_rad = std::sqrt(raw_sum_sq_rad_ / static_cast<double>(tracked_));
+    s.rms_error_mm = 1e3 * std::sqrt(error_m_.sum_sq / static_cast<double>(tracked_));
+    s.rms_error_rad = std::sqrt(error_rad_.sum_sq / static_cast<double>(tracked_));
+    s.raw_rms_error_mm = 1e3 * std::sqrt(raw_error_m_.sum_sq / static_cast<double>(tracked_));
+    s.raw_rms_error_rad = std::sqrt(raw_error_rad_.sum_sq / static_cast<double>(tracked_));
   }
-  s.max_error_mm = 1e3 * max_error_m_;
-  s.max_error_rad = max_error_rad_;
-  s.final_error_mm = 1e3 * final_error_m_;
-  s.final_error_rad = final_error_rad_;
-  s.raw_max_error_mm = 1e3 * raw_max_m_;
-  s.raw_max_error_rad = raw_max_rad_;
-  s.raw_final_error_mm = 1e3 * raw_final_m_;
-  s.raw_final_error_rad = raw_final_rad_;
+  s.max_error_mm = 1e3 * error_m_.max;
+  s.max_error_rad = error_rad_.max;
+  s.final_error_mm = 1e3 * error_m_.last;
+  s.final_error_rad = error_rad_.last;
+  s.raw_max_error_mm = 1e3 * raw_error_m_.max;
+  s.raw_max_error_rad = raw_error_rad_.max;
+  s.raw_final_error_mm = 1e3 * raw_error_m_.last;
+  s.raw_final_error_rad = raw_error_rad_.last;
   s.peak_tcp_speed_mps = peak_speed_;
   s.peak_tcp_acceleration_mps2 = peak_acceleration_;
   s.peak_tcp_jerk_mps3 = peak_jerk_;

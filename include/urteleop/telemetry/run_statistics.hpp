@@ -96,18 +96,21 @@ class RunStatistics {
   double previous_robot_gap_s_{0.0};
   double first_time_s_{0.0};
   double last_time_s_{0.0};
-  double sum_sq_error_m_{0.0};
-  double sum_sq_error_rad_{0.0};
-  double max_error_m_{0.0};
-  double max_error_rad_{0.0};
-  double final_error_m_{0.0};
-  double final_error_rad_{0.0};
-  double raw_sum_sq_m_{0.0};
-  double raw_sum_sq_rad_{0.0};
-  double raw_max_m_{0.0};
-  double raw_max_rad_{0.0};
-  double raw_final_m_{0.0};
-  double raw_final_rad_{0.0};
+  // One tracking error's sum of squares, maximum and last value over the engaged cycles.
+  struct ErrorTrack {
+    double sum_sq{0.0};
+    double max{0.0};
+    double last{0.0};
+    void add(double e) noexcept {
+      sum_sq += e * e;
+      max = max > e ? max : e;
+      last = e;
+    }
+  };
+  ErrorTrack error_m_;
+  ErrorTrack error_rad_;
+  ErrorTrack raw_error_m_;
+  ErrorTrack raw_error_rad_;
   double peak_speed_{0.0};
   double peak_acceleration_{0.0};
   double peak_jerk_{0.0};
