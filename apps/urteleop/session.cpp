@@ -4,6 +4,7 @@
 
 #include "urteleop/device/spec.hpp"
 #include "urteleop/kinematics/kinematics.hpp"
+#include "urteleop/runtime/realtime.hpp"
 #include "urteleop/sim/server/server.hpp"
 #include "urteleop/ur/robot_client.hpp"
 
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -60,6 +62,18 @@ const char* safety_mode_name(ur::SafetyMode m) {
     default:
       return "STOP/FAULT";
   }
+}
+
+// Real-time priorities when asked: the control cycle above the threads that feed it.
+constexpr int kControlFifoPriority = 80;
+constexpr int kIoFifoPriority = 79;
+
+std::string refused(int error) { return "refused (" + std::string(std::strerror(error)) + ")"; }
+
+std::string grant_text(runtime::IoThread kind) {
+  const runtime::IoThreadGrant g = runtime::io_thread_grant(kind);
+  if (!g.started || g.priority == 0) return "not ours (an SDK's thread, or none)";
+  return g.error == 0 ? "SCHED_FIFO " + std::to_string(g.priority) : refused(g.error);
 }
 
 }  // namespace
@@ -125,6 +139,13 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
     report.robot = std::string(model.name) + " at " + config.robot.host;
   }
 
+  if (config.realtime) {
+    // Before the threads start: they ask for the priority first thing.
+    report.realtime.asked = true;
+    const int locked = runtime::lock_all_memory();
+    report.realtime.memory = locked == 0 ? "locked" : refused(locked);
+    runtime::set_io_thread_priority(config.fifo_priority > 0 ? std::max(1, config.fifo_priority - 1) : kIoFifoPriority);
+  }
   ur::RobotClient client(client_config);
   client.start();
   if (!output.quiet) std::fprintf(stderr, "connecting to %s ...\n", report.robot.c_str());
@@ -155,7 +176,7 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   rc.teleop = config.teleop;
   rc.duration_s = config.duration_s;
   rc.log_path = config.log_path;
-  rc.fifo_priority = config.fifo_priority;
+  rc.fifo_priority = config.fifo_priority > 0 ? config.fifo_priority : config.realtime ? kControlFifoPriority : 0;
   rc.robot_timeout_s = config.robot.state_timeout_s;
   if (config.force_feedback && device->caps().force_output) {
     force_loop = std::make_unique<device::ForceLoop>(config.force, config.teleop.mapping.clutch_buttons);
@@ -225,6 +246,11 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
     std::fprintf(stderr, "%s: %s\n", output.command.c_str(), report.robot_lost.c_str());
     std::fflush(stderr);
   }
+  if (config.realtime) {
+    report.realtime.device = grant_text(runtime::IoThread::device);
+    report.realtime.robot_io = grant_text(runtime::IoThread::robot_io);
+    runtime::set_io_thread_priority(0);
+  }
   device->stop();
   client.stop();
   if (server) server->stop();
@@ -253,6 +279,26 @@ nlohmann::json limited_cycles(const telemetry::RunSummary& s) {
 
 }  // namespace
 
+bool never_engaged(const SessionReport& report) {
+  const telemetry::RunSummary& s = report.result.summary;
+  return s.cycles > 0 && s.engaged_cycles == 0;
+}
+
+std::string stopped_early(const SessionReport& report) {
+  using teleop::SupervisorState;
+  if (!report.robot_lost.empty()) return report.robot_lost;
+  const SupervisorState state = report.result.final_state;
+  const bool latched = state == SupervisorState::device_stale || state == SupervisorState::robot_stale ||
+                       state == SupervisorState::robot_not_ready || state == SupervisorState::invalid_input;
+  if (!latched || never_engaged(report)) return {};
+  return std::string(teleop::to_string(state)) + " after " + fixed(report.result.summary.last_engaged_s, 2) +
+         " s engaged";
+}
+
+int session_exit_status(const SessionReport& report) {
+  return report.robot_lost.empty() && !never_engaged(report) ? exit_ok : exit_failure;
+}
+
 nlohmann::json summary_json(const SessionReport& report) {
   const telemetry::RunSummary& s = report.result.summary;
   const auto us = [](double seconds) { return seconds * 1e6; };
@@ -277,14 +323,26 @@ nlohmann::json summary_json(const SessionReport& report) {
   j["final_error_rad"] = s.final_error_rad;
   j["rms_error_rad"] = s.rms_error_rad;
   j["max_error_rad"] = s.max_error_rad;
+  j["raw_final_error_mm"] = s.raw_final_error_mm;
+  j["raw_rms_error_mm"] = s.raw_rms_error_mm;
+  j["raw_max_error_mm"] = s.raw_max_error_mm;
+  j["raw_final_error_rad"] = s.raw_final_error_rad;
+  j["raw_rms_error_rad"] = s.raw_rms_error_rad;
+  j["raw_max_error_rad"] = s.raw_max_error_rad;
   j["peak_tcp_speed_mps"] = s.peak_tcp_speed_mps;
   j["peak_tcp_acceleration_mps2"] = s.peak_tcp_acceleration_mps2;
+  j["peak_jerk_mps3"] = s.peak_tcp_jerk_mps3;
+  j["engaged_cycles"] = s.engaged_cycles;
+  j["never_engaged"] = never_engaged(report);
+  if (const std::string why = stopped_early(report); !why.empty()) j["stopped_early"] = why;
   j["commands_sent"] = s.commands_sent;
   j["corrections"] = s.corrections;
   j["send_failures"] = s.send_failures;
   j["telemetry_dropped"] = s.telemetry_dropped;
   j["final_state"] = std::string(teleop::to_string(report.result.final_state));
   j["limited_cycles"] = limited_cycles(s);
+  j["device_gaps"] = {{"count", s.device_gaps}, {"longest_s", s.longest_device_gap_s}};
+  j["robot_gaps"] = {{"count", s.robot_gaps}, {"longest_s", s.longest_robot_gap_s}};
   if (!report.result.implausible_reason.empty()) j["implausible_state"] = report.result.implausible_reason;
   j["scheduling"] = report.result.scheduling;
   j["transport"] = std::string(ur::to_string(report.transport));
@@ -305,6 +363,12 @@ nlohmann::json summary_json(const SessionReport& report) {
     j["robot_cycles_without_setpoint"] = nullptr;
     j["setpoint_age_us"] = nullptr;
     j["device_to_robot_latency_us"] = nullptr;
+  }
+  if (report.realtime.asked) {
+    j["realtime"] = {{"control", report.result.scheduling},
+                     {"device", report.realtime.device},
+                     {"robot_io", report.realtime.robot_io},
+                     {"memory", report.realtime.memory}};
   }
   if (!report.robot_lost.empty()) j["robot_lost"] = report.robot_lost;
   if (!report.result.log_path.empty()) j["log"] = report.result.log_path;
@@ -332,6 +396,18 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   row("transport", [](const SessionReport& r) { return std::string(ur::to_string(r.transport)); });
   row("cycles",
       [&](const SessionReport& r) { return std::to_string(sum(r).cycles) + " (" + fixed(sum(r).rate_hz, 1) + " Hz)"; });
+  row("engaged", [&](const SessionReport& r) {
+    const double share = sum(r).cycles > 0
+                             ? 100.0 * static_cast<double>(sum(r).engaged_cycles) / static_cast<double>(sum(r).cycles)
+                             : 0.0;
+    return std::to_string(sum(r).engaged_cycles) + " cycles (" + fixed(share, 0) + " %)";
+  });
+  row("ran to the end", [](const SessionReport& r) {
+    if (never_engaged(r)) return std::string("never engaged");
+    const std::string why = stopped_early(r);
+    return why.empty() ? std::string("yes") : "NO: " + std::string(teleop::to_string(r.result.final_state));
+  });
+  row("scheduling", [](const SessionReport& r) { return r.result.scheduling; });
   row("missed deadlines", [&](const SessionReport& r) { return std::to_string(sum(r).missed_deadlines); });
   row("cycles without set-point", [](const SessionReport& r) {
     const teleop::SetpointEchoFigures& p = r.result.program;
@@ -357,9 +433,22 @@ std::string table(const std::vector<const SessionReport*>& reports) {
   row("tracking error max", [&](const SessionReport& r) {
     return fixed(sum(r).max_error_mm, 3) + " mm " + fixed(sum(r).max_error_rad, 4) + " rad";
   });
+  row("error vs raw target rms", [&](const SessionReport& r) {
+    return fixed(sum(r).raw_rms_error_mm, 3) + " mm " + fixed(sum(r).raw_rms_error_rad, 4) + " rad";
+  });
+  row("error vs raw target final", [&](const SessionReport& r) {
+    return fixed(sum(r).raw_final_error_mm, 3) + " mm " + fixed(sum(r).raw_final_error_rad, 4) + " rad";
+  });
   row("peak TCP speed", [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_speed_mps, 3) + " m/s"; });
   row("peak TCP acceleration",
       [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_acceleration_mps2, 2) + " m/s^2"; });
+  row("peak TCP jerk", [&](const SessionReport& r) { return fixed(sum(r).peak_tcp_jerk_mps3, 1) + " m/s^3"; });
+  row("device gaps (longest)", [&](const SessionReport& r) {
+    return std::to_string(sum(r).device_gaps) + " (" + fixed(sum(r).longest_device_gap_s * 1e3, 1) + " ms)";
+  });
+  row("robot state gaps (longest)", [&](const SessionReport& r) {
+    return std::to_string(sum(r).robot_gaps) + " (" + fixed(sum(r).longest_robot_gap_s * 1e3, 1) + " ms)";
+  });
   row("corrections (movel)", [&](const SessionReport& r) { return std::to_string(sum(r).corrections); });
   row("final state", [](const SessionReport& r) { return std::string(teleop::to_string(r.result.final_state)); });
   // One row per limit that acted in any of the runs: "joint-speed   312 cycles".
@@ -377,6 +466,21 @@ std::string table(const std::vector<const SessionReport*>& reports) {
       }
       return std::string("0 cycles");
     });
+  }
+  for (const SessionReport* r : reports) {
+    if (r->realtime.asked) {
+      out << "  realtime (" << r->controller << "): control " << r->result.scheduling << ", device "
+          << r->realtime.device << ", robot I/O " << r->realtime.robot_io << ", memory " << r->realtime.memory << "\n";
+    }
+  }
+  for (const SessionReport* r : reports) {
+    if (never_engaged(*r)) {
+      out << "  the operator never engaged (" << r->controller
+          << "): no cycle teleoperated, nothing moved; a clutch that was never pressed? (a scripted device holds it "
+             "with clutch=always or clutch=A-B)\n";
+    } else if (const std::string why = stopped_early(*r); !why.empty()) {
+      out << "  stopped early (" << r->controller << "): " << why << "\n";
+    }
   }
   for (const SessionReport* r : reports) {
     if (!r->result.implausible_reason.empty()) {

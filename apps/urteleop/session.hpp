@@ -23,7 +23,16 @@ struct SessionOutput {
   std::optional<view::ServerConfig> view{};  // also serve the live view (docs/VIEW.md)
 };
 
+/// What `realtime` asked for and got (empty texts when it was not asked).
+struct RealtimeReport {
+  bool asked{false};
+  std::string memory;    // "locked" or "refused (reason)"
+  std::string device;    // "SCHED_FIFO 79", "refused (reason)", or "not ours" (an SDK's thread)
+  std::string robot_io;  // the robot client's I/O thread, the same way
+};
+
 struct SessionReport {
+  RealtimeReport realtime;
   teleop::RealtimeSessionResult result;
   std::string controller;
   std::string device;
@@ -38,6 +47,14 @@ struct SessionReport {
 /// on stderr at once, even in JSON mode).
 SessionReport run_session(const SessionSetup& setup, const SessionOutput& output,
                           const std::atomic<bool>& stop_requested);
+
+/// The run cycled but never teleoperated (a clutch never pressed): said in the summary, exit 1.
+bool never_engaged(const SessionReport& report);
+/// Why the run stopped before its end ("device-stale after 3.16 s engaged", the lost robot);
+/// empty when it ran to the end (engaged, idle with the clutch open, or stopped by its duration).
+std::string stopped_early(const SessionReport& report);
+/// exit_ok, or exit_failure for a lost robot or an operator who never engaged.
+int session_exit_status(const SessionReport& report);
 
 /// The summary as JSON (every key is documented in docs/TELEMETRY.md).
 nlohmann::json summary_json(const SessionReport& report);

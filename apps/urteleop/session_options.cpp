@@ -39,6 +39,9 @@ void add_session_options(CLI::App& app, SessionOptions& o, bool robot_options) {
       ->check(CLI::IsMember({"program", "scripts"}));
   app.add_flag("--json", o.json, "print the summary as JSON on stdout");
   add_view_options(app, o.view, false);
+  app.add_flag("--realtime", o.realtime,
+               "ask SCHED_FIFO for the control, device and robot I/O threads and lock memory (mlockall); what was "
+               "granted is in the summary, a refusal is not an error (control.realtime)");
 }
 
 SessionSetup resolve_session(const SessionOptions& o, SessionSetup base) {
@@ -72,6 +75,7 @@ SessionSetup resolve_session(const SessionOptions& o, SessionSetup base) {
   if (const auto conflict = teleop::transport_conflict(c)) {
     throw UsageError(o.transport.empty() ? *conflict : "--transport: " + *conflict);
   }
+  if (o.realtime) c.realtime = true;
   try {
     device::check_device_spec(device::parse_device_spec(c.device));
   } catch (const device::SpecError& e) {

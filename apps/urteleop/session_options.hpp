@@ -22,6 +22,7 @@ struct SessionOptions {
   std::string transport;  // "program" | "scripts"; empty: the config's (or the controller's default)
   bool json{false};
   ViewCliOptions view{};
+  bool realtime{false};
 };
 
 /// Adds --config, --device, --controller, --rate, --duration, --log, --json, --view, --view-host

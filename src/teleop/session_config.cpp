@@ -98,10 +98,27 @@ void read_limits(const YamlReader& r, const YAML::Node& n, MotionLimits& l) {
   }
 }
 
-void read_mapping(const YamlReader& r, const YAML::Node& n, MappingConfig& m) {
+void read_smoothing(const YamlReader& r, const YAML::Node& n, TargetFilterConfig& f) {
+  r.expect_keys(n, "mapping.smoothing",
+                {"enabled", "speed", "acceleration", "jerk", "angular_speed", "angular_acceleration", "angular_jerk",
+                 "time_constant_s"});
+  if (n["enabled"]) f.enabled = r.boolean(n["enabled"], "mapping.smoothing.enabled");
+  const auto pos = [&](const char* key, double& out) {
+    if (n[key]) out = r.positive(n[key], std::string("mapping.smoothing.") + key);
+  };
+  pos("speed", f.linear.speed);
+  pos("acceleration", f.linear.acceleration);
+  pos("jerk", f.linear.jerk);
+  pos("angular_speed", f.angular.speed);
+  pos("angular_acceleration", f.angular.acceleration);
+  pos("angular_jerk", f.angular.jerk);
+  pos("time_constant_s", f.time_constant_s);
+}
+
+void read_mapping(const YamlReader& r, const YAML::Node& n, MappingConfig& m, TargetFilterConfig& f) {
   r.expect_keys(n, "mapping",
                 {"scale", "device_to_robot", "orientation", "clutch", "deadband_mm", "deadband_rad", "filter_hz",
-                 "workspace", "limits", "check_reachability", "rate_linear_scale", "rate_angular_scale"});
+                 "workspace", "limits", "check_reachability", "rate_linear_scale", "rate_angular_scale", "smoothing"});
   if (n["scale"]) m.translation_scale = r.positive(n["scale"], "mapping.scale");
   if (n["device_to_robot"]) {
     const auto rv = r.numbers<3>(n["device_to_robot"], "mapping.device_to_robot");
@@ -138,6 +155,7 @@ void read_mapping(const YamlReader& r, const YAML::Node& n, MappingConfig& m) {
     }
   }
   if (n["limits"]) read_limits(r, n["limits"], m.limits);
+  if (n["smoothing"]) read_smoothing(r, n["smoothing"], f);
 }
 
 void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
@@ -162,7 +180,10 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
                  "speed_headroom",
                  "servo_lookahead",
                  "servo_gain",
-                 "servo_lead"});
+                 "servo_lead",
+                 "device_timeout_s",
+                 "robot_timeout_s",
+                 "realtime"});
   ControllerConfigs& cc = c.teleop.controller_config;
   if (n["controller"]) {
     const std::string name = r.text(n["controller"], "control.controller");
@@ -178,6 +199,13 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   if (n["duration_s"]) c.duration_s = r.in_range(n["duration_s"], "control.duration_s", kDurationRange);
   if (n["stop_acceleration"])
     c.teleop.stop_acceleration_mps2 = r.positive(n["stop_acceleration"], "control.stop_acceleration");
+  if (n["realtime"]) c.realtime = r.boolean(n["realtime"], "control.realtime");
+  if (n["device_timeout_s"]) {
+    c.teleop.device_timeout_s = r.in_range(n["device_timeout_s"], "control.device_timeout_s", kGapTimeoutRange);
+  }
+  if (n["robot_timeout_s"]) {
+    c.teleop.robot_timeout_s = r.in_range(n["robot_timeout_s"], "control.robot_timeout_s", kGapTimeoutRange);
+  }
   if (n["fifo_priority"])
     c.fifo_priority = static_cast<int>(r.integer(n["fifo_priority"], "control.fifo_priority", 0, 99));
   // One key may set the same parameter of several controllers.
@@ -272,7 +300,7 @@ SessionConfig parse_session_config(const std::string& yaml_text, const std::stri
     if (root["robot"]) read_robot(r, root["robot"], base, robot_keys_read_elsewhere);
     if (root["device"]) read_device(r, root["device"], base);
     if (root["control"]) read_control(r, root["control"], base);
-    if (root["mapping"]) read_mapping(r, root["mapping"], base.teleop.mapping);
+    if (root["mapping"]) read_mapping(r, root["mapping"], base.teleop.mapping, base.teleop.target_filter);
     if (root["force_feedback"]) read_force_feedback(r, root["force_feedback"], base);
     if (const YAML::Node log = root["log"]) {
       r.expect_keys(log, "log", {"csv"});

@@ -35,6 +35,7 @@ Teleoperator::Teleoperator(ur::RobotLink& link, const kinematics::Kinematics& ki
       kinematics_(&kinematics),
       config_(config),
       mapping_(config.mapping, kinematics),
+      filter_(config.target_filter),
       controller_(std::move(controller)),
       guard_(kinematics, config.mapping.limits),
       state_check_(kinematics, config.state_check) {
@@ -71,11 +72,51 @@ void Teleoperator::apply(const SupervisorDecision& decision, CycleResult& result
       break;
     case SupervisorAction::nothing:
     case SupervisorAction::run_mapping:
+    case SupervisorAction::hold:
     case SupervisorAction::run_controller:
       break;
   }
   result.state = decision.state;
   result.record.state = static_cast<std::uint8_t>(decision.state);
+}
+
+void Teleoperator::note_gaps(double now_s, bool device_fresh, bool robot_fresh, telemetry::CycleRecord& rec) noexcept {
+  if (device_fresh) device_fresh_s_ = now_s;
+  if (robot_fresh) robot_fresh_s_ = now_s;
+  rec.device_gap_s = device_fresh_s_ >= 0.0 ? now_s - device_fresh_s_ : 0.0;
+  rec.robot_gap_s = robot_fresh_s_ >= 0.0 ? now_s - robot_fresh_s_ : 0.0;
+}
+
+void Teleoperator::track(const math::Pose& raw, const math::Twist& raw_twist, const math::Pose& tcp, double dt,
+                         ControlInput& control, telemetry::CycleRecord& rec) noexcept {
+  // Both were checked finite (the mapping's output, or the held copy of it).
+  const FilteredTarget& f = filter_.step(raw, raw_twist, dt);
+  control.target = f.pose;
+  control.target_twist = f.twist;
+  rec.raw_target_pose = math::to_ur_pose_near(raw, robot_.tcp_pose);
+  rec.raw_position_error_m = math::position_distance(raw, tcp);
+  rec.raw_rotation_error_rad = math::rotation_distance(raw, tcp);
+  rec.target_pose = math::to_ur_pose_near(f.pose, robot_.tcp_pose);
+  rec.target_twist = to_array(f.twist);
+  rec.position_error_m = math::position_distance(f.pose, tcp);
+  rec.rotation_error_rad = math::rotation_distance(f.pose, tcp);
+}
+
+void Teleoperator::drive(const ControlInput& control, CycleResult& result) noexcept {
+  telemetry::CycleRecord& rec = result.record;
+  const ControlOutput out = controller_->step(control);
+  result.correction = out.correction;
+  rec.correction = out.correction;
+  // Whatever the controller asks for, the guard keeps it within the speed and joint limits.
+  const GuardedCommand guarded =
+      out.command ? guard_.limit(*out.command, robot_.q, robot_.qd, config_.period_s) : GuardedCommand{};
+  rec.mapping_flags |= guarded.flags;
+  if (!guarded.command) return;
+  if (!send(*guarded.command, result) && result.send_status == ur::SendStatus::invalid_command) {
+    apply(supervisor_.command_refused(), result);
+    return;
+  }
+  supervisor_.motion_sent();
 }
 
 void Teleoperator::stop() noexcept {
@@ -109,6 +150,7 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   if (in.has_robot_state) {
     rec.actual_pose = robot_.tcp_pose;
     rec.actual_twist = robot_.tcp_twist;
+    rec.robot_time_s = robot_.controller_time_s;
     result.robot_mode = robot_.robot_mode;
     result.safety_mode = robot_.safety_mode;
     in.robot_finite = finite_robot_state(robot_);
@@ -129,53 +171,59 @@ CycleResult Teleoperator::cycle(double now_s, const DeviceInput& device) noexcep
   in.has_clutch = clutch != 0;
   in.clutch_pressed = (device.sample.buttons & clutch) != 0;
 
+  note_gaps(now_s, device.status == device::ReadStatus::fresh, in.robot_fresh, rec);
+  in.device_gap_short = device.status == device::ReadStatus::stale && rec.device_gap_s < config_.device_timeout_s;
+  in.robot_gap_short = in.has_robot_state && !in.robot_fresh && rec.robot_gap_s < config_.robot_timeout_s;
+
   SupervisorDecision decision = supervisor_.step(in);
   apply(decision, result);
   if (implausible) rec.mapping_flags |= flag::implausible_state;
+  const math::Pose tcp = math::from_ur_pose(robot_.tcp_pose);
+  ControlInput control;
+  control.time_s = now_s;
+  control.period_s = config_.period_s;
+  control.engaged = true;
+  control.q = robot_.q;
+  control.tcp = tcp;
+  control.tcp_twist = twist_of(robot_.tcp_twist);
+  if (decision.action == SupervisorAction::hold) {
+    // Ride the gap out: the last target, its feedforward brought to rest at the acceleration
+    // limits (the target itself stands still, so this only fades what the arm was doing).
+    const MotionLimits& lim = config_.mapping.limits;
+    const auto fade = [dt](const Vec3& v, double rate) {
+      const double n = v.norm();
+      return n > rate * dt ? Vec3(v * (1.0 - rate * dt / n)) : Vec3(Vec3::Zero());
+    };
+    held_twist_ = {fade(held_twist_.linear_mps, lim.linear_acceleration_mps2),
+                   fade(held_twist_.angular_radps, lim.angular_acceleration_radps2)};
+    track(held_target_, held_twist_, tcp, dt, control, rec);
+    drive(control, result);
+    return result;
+  }
   if (decision.action != SupervisorAction::run_mapping) return result;
 
-  const math::Pose tcp = math::from_ur_pose(robot_.tcp_pose);
+  if (decision.reanchor) mapping_.reanchor();
   const MappingOutput mapped = mapping_.step(device.sample, device.kind, tcp, robot_.q, dt);
   rec.mapping_flags = mapped.flags;
-  rec.target_pose = math::to_ur_pose_near(mapped.target, robot_.tcp_pose);
-  rec.target_twist = to_array(mapped.target_twist);
-  rec.position_error_m = math::position_distance(mapped.target, tcp);
-  rec.rotation_error_rad = math::rotation_distance(mapped.target, tcp);
+  // Not engaged, the filter rests on the mapping's target (the arm's pose); on engage it starts
+  // there, at rest.
+  if (!mapped.engaged || mapped.just_engaged) filter_.reset(mapped.target);
+  track(mapped.target, mapped.target_twist, tcp, dt, control, rec);
+  held_target_ = mapped.target;
+  held_twist_ = mapped.target_twist;
   decision = supervisor_.after_mapping(
       MappingVerdict{(mapped.flags & flag::invalid_sample) != 0, mapped.engaged, mapped.just_disengaged});
   apply(decision, result);
   if (decision.action != SupervisorAction::run_controller) return result;
 
-  ControlInput control;
-  control.time_s = now_s;
-  control.period_s = config_.period_s;
-  control.engaged = true;
   control.just_engaged = mapped.just_engaged;
-  control.target = mapped.target;
-  control.target_twist = mapped.target_twist;
-  control.q = robot_.q;
-  control.tcp = tcp;
-  control.tcp_twist = twist_of(robot_.tcp_twist);
   if (mapped.just_engaged) {
     guard_.reset();
     // The program transport starts its program here (only when it does not run): a restarted
     // or stopped controller moves again only once the operator engages again.
     (void)link_->engage();
   }
-  const ControlOutput out = controller_->step(control);
-  result.correction = out.correction;
-  rec.correction = out.correction;
-  // Whatever the controller asks for, the guard keeps it within the speed and joint limits.
-  const GuardedCommand guarded =
-      out.command ? guard_.limit(*out.command, robot_.q, robot_.qd, config_.period_s) : GuardedCommand{};
-  rec.mapping_flags |= guarded.flags;
-  if (guarded.command) {
-    if (!send(*guarded.command, result) && result.send_status == ur::SendStatus::invalid_command) {
-      apply(supervisor_.command_refused(), result);
-      return result;
-    }
-    supervisor_.motion_sent();
-  }
+  drive(control, result);
   return result;
 }
 

@@ -33,6 +33,37 @@ TEST(SessionConfig, RateBelowOneHzIsRefusedAsOnTheCommandLine) {
   EXPECT_NEAR(parse_session_config("control:\n  rate_hz: 1000\n", "x").rate_hz(), 1000.0, 1e-9);
 }
 
+TEST(SessionConfig, GapTimeoutsAndRealtimeAreRead) {
+  const SessionConfig c =
+      parse_session_config("control:\n  device_timeout_s: 0.05\n  robot_timeout_s: 0.2\n  realtime: true\n", "x");
+  EXPECT_EQ(c.teleop.device_timeout_s, 0.05);
+  EXPECT_EQ(c.teleop.robot_timeout_s, 0.2);
+  EXPECT_TRUE(c.realtime);
+  const SessionConfig d = parse_session_config("control:\n  rate_hz: 100\n", "x");
+  EXPECT_EQ(d.teleop.device_timeout_s, 0.1);
+  EXPECT_EQ(d.teleop.robot_timeout_s, 0.1);
+  EXPECT_FALSE(d.realtime);
+  EXPECT_EQ(error_of("control:\n  device_timeout_s: 2\n"),
+            "take.yaml:2: control.device_timeout_s: must be between 0.001 and 1 s, got 2");
+  EXPECT_EQ(error_of("control:\n  robot_timeout_s: 0\n"),
+            "take.yaml:2: control.robot_timeout_s: must be between 0.001 and 1 s, got 0");
+  EXPECT_EQ(error_of("control:\n  realtime: maybe\n").rfind("take.yaml:2: control.realtime: ", 0), 0U);
+}
+
+TEST(SessionConfig, TheTargetFilterIsConfiguredUnderMappingSmoothing) {
+  const SessionConfig c = parse_session_config(
+      "mapping:\n  smoothing:\n    jerk: 10\n    angular_jerk: 40\n    speed: 0.2\n    time_constant_s: 0.08\n", "x");
+  EXPECT_EQ(c.teleop.target_filter.linear.jerk, 10.0);
+  EXPECT_EQ(c.teleop.target_filter.angular.jerk, 40.0);
+  EXPECT_EQ(c.teleop.target_filter.linear.speed, 0.2);
+  EXPECT_EQ(c.teleop.target_filter.time_constant_s, 0.08);
+  EXPECT_TRUE(c.teleop.target_filter.enabled);
+  EXPECT_FALSE(parse_session_config("mapping:\n  smoothing:\n    enabled: false\n", "x").teleop.target_filter.enabled);
+  EXPECT_EQ(error_of("mapping:\n  smoothing:\n    jerk: -1\n"),
+            "take.yaml:3: mapping.smoothing.jerk: must be > 0, got -1");
+  EXPECT_EQ(error_of("mapping:\n  smoothing:\n    snap: 1\n").rfind("take.yaml:3: ", 0), 0U);
+}
+
 TEST(SessionConfig, DurationsThatWouldOverflowAreRefused) {
   EXPECT_EQ(error_of("control:\n  duration_s: 1e10\n"),
             "take.yaml:2: control.duration_s: must be between 0 and 1e+06 s, got 1e10");

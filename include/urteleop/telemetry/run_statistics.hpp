@@ -28,8 +28,20 @@ struct RunSummary {
   double rms_error_rad{0.0};
   double max_error_rad{0.0};
   double final_error_rad{0.0};
+  // The same against the mapping's raw target, before the target filter.
+  double raw_rms_error_mm{0.0};
+  double raw_max_error_mm{0.0};
+  double raw_final_error_mm{0.0};
+  double raw_rms_error_rad{0.0};
+  double raw_max_error_rad{0.0};
+  double raw_final_error_rad{0.0};
   double peak_tcp_speed_mps{0.0};
+  // From the reported TCP speed, differenced over the controller's own time stamps, once per new
+  // state: a late or early control cycle changes neither.
   double peak_tcp_acceleration_mps2{0.0};
+  double peak_tcp_jerk_mps3{0.0};
+  std::uint64_t engaged_cycles{0};  // cycles whose tracking error counted (teleoperating)
+  double last_engaged_s{-1.0};      // run time of the last of them (negative: never engaged)
   std::uint64_t commands_sent{0};
   std::uint64_t corrections{0};
   std::uint64_t send_failures{0};
@@ -39,6 +51,13 @@ struct RunSummary {
   std::array<std::uint64_t, 32> flag_cycles{};
   /// Cycles whose state (CycleRecord::state) was each supervisor state, by its number.
   std::array<std::uint64_t, 16> state_cycles{};
+  /// Gaps in the device's samples and in the robot's state (runs of cycles without fresh data
+  /// after some had come), whether ridden out or not, and the longest: from the last cycle with
+  /// fresh data to the last one without (one control period of resolution).
+  std::uint64_t device_gaps{0};
+  double longest_device_gap_s{0.0};
+  std::uint64_t robot_gaps{0};
+  double longest_robot_gap_s{0.0};
 };
 
 class RunStatistics {
@@ -69,19 +88,38 @@ class RunStatistics {
   std::uint64_t send_failures_{0};
   std::array<std::uint64_t, 32> flag_cycles_{};
   std::array<std::uint64_t, 16> state_cycles_{};
+  std::uint64_t device_gaps_{0};
+  std::uint64_t robot_gaps_{0};
+  double longest_device_gap_s_{0.0};
+  double longest_robot_gap_s_{0.0};
+  double previous_device_gap_s_{0.0};
+  double previous_robot_gap_s_{0.0};
   double first_time_s_{0.0};
   double last_time_s_{0.0};
-  double sum_sq_error_m_{0.0};
-  double sum_sq_error_rad_{0.0};
-  double max_error_m_{0.0};
-  double max_error_rad_{0.0};
-  double final_error_m_{0.0};
-  double final_error_rad_{0.0};
+  // One tracking error's sum of squares, maximum and last value over the engaged cycles.
+  struct ErrorTrack {
+    double sum_sq{0.0};
+    double max{0.0};
+    double last{0.0};
+    void add(double e) noexcept {
+      sum_sq += e * e;
+      max = max > e ? max : e;
+      last = e;
+    }
+  };
+  ErrorTrack error_m_;
+  ErrorTrack error_rad_;
+  ErrorTrack raw_error_m_;
+  ErrorTrack raw_error_rad_;
   double peak_speed_{0.0};
   double peak_acceleration_{0.0};
+  double peak_jerk_{0.0};
+  double last_engaged_s_{-1.0};
   bool have_previous_twist_{false};
+  bool have_previous_acceleration_{false};
   std::array<double, 3> previous_velocity_{};
-  double previous_time_s_{0.0};
+  std::array<double, 3> previous_acceleration_{};
+  double previous_stamp_s_{0.0};
   runtime::TimingStats jitter_;
   runtime::TimingStats cycle_time_;
   runtime::TimingStats sample_to_send_;

@@ -13,6 +13,7 @@
 #include "urteleop/teleop/mapping.hpp"
 #include "urteleop/teleop/state_check.hpp"
 #include "urteleop/teleop/supervisor.hpp"
+#include "urteleop/teleop/target_filter.hpp"
 #include "urteleop/ur/robot_link.hpp"
 
 #include <cstdint>
@@ -31,6 +32,8 @@ struct DeviceInput {
 struct TeleoperatorConfig {
   double period_s{0.008};
   MappingConfig mapping{};
+  /// Between the mapping and the controllers: the controllers track the filtered target.
+  TargetFilterConfig target_filter{};
   /// The built-in controller the convenience constructor makes (make_controller); a
   /// Teleoperator given its own controller ignores both.
   ControllerKind controller{ControllerKind::feedback};
@@ -39,6 +42,14 @@ struct TeleoperatorConfig {
   double stop_acceleration_mps2{2.0};
   /// What makes a robot state implausible (an implausible state stops the arm like a NaN).
   StateCheckConfig state_check{};
+  /// A gap in the device's samples (counted from the last cycle that read a fresh one) shorter
+  /// than this is ridden out: the last target held, its feedforward ramped to zero, resumed
+  /// by itself when samples return. Longer: stopl, latched until the operator re-engages.
+  /// 0.1 s as MoveIt Servo's incoming_command_timeout (docs/TELEOP.md).
+  double device_timeout_s{0.1};
+  /// The same for the robot's state, counted from the last cycle the link called it fresh
+  /// (the link itself calls it stale after 10 controller periods).
+  double robot_timeout_s{0.1};
 };
 
 struct CycleResult {
@@ -86,6 +97,13 @@ class Teleoperator {
 
  private:
   bool send(const ur::Command& command, CycleResult& result) noexcept;
+  /// Controller → guard → send; false when the link refused the command (the cycle halted).
+  void drive(const ControlInput& control, CycleResult& result) noexcept;
+  /// How long the data has been missing at `now_s` (0 while fresh); notes fresh times.
+  void note_gaps(double now_s, bool device_fresh, bool robot_fresh, telemetry::CycleRecord& rec) noexcept;
+  /// Filters the mapping's target (`raw`, moving at `raw_twist`) into `control` and the record.
+  void track(const math::Pose& raw, const math::Twist& raw_twist, const math::Pose& tcp, double dt,
+             ControlInput& control, telemetry::CycleRecord& rec) noexcept;
   /// Carries out the supervisor's stop request and reset; records its state.
   void apply(const SupervisorDecision& decision, CycleResult& result) noexcept;
 
@@ -93,6 +111,7 @@ class Teleoperator {
   const kinematics::Kinematics* kinematics_;
   TeleoperatorConfig config_;
   Mapping mapping_;
+  TargetFilter filter_;
   std::unique_ptr<Controller> controller_;
   CommandGuard guard_;
   StateCheck state_check_;
@@ -102,6 +121,12 @@ class Teleoperator {
   double previous_time_s_{-1.0};
   std::uint64_t cycles_{0};
   ur::RobotState robot_{};
+  // Gaps: the run times of the last cycles with fresh data (negative: none yet), and the last
+  // target the mapping gave, which a gap holds.
+  double device_fresh_s_{-1.0};
+  double robot_fresh_s_{-1.0};
+  math::Pose held_target_;
+  math::Twist held_twist_;
 };
 
 }  // namespace urteleop::teleop
