@@ -206,7 +206,7 @@ TEST(ServerRtdeOutputs, TheContactWrenchIsInTcpForceItsScalarAndTheRawFlangeWren
   const double expected_n = 2.0e4 * 0.001 * env.arm_stiffness_npm / (env.arm_stiffness_npm + 2.0e4);
   SimServer server{config};
   server.start();
-  Rtde client{server.port(ServerPort::rtde)};
+  RtdeTestClient client{server.port(ServerPort::rtde)};
   const auto reply = client.setup_outputs("actual_TCP_force,tcp_force_scalar,ft_raw_wrench", 125.0);
   ASSERT_EQ(reply.types, "VECTOR6D,DOUBLE,VECTOR6D");
   const ur::RtdeRecipe recipe = recipe_of(reply);
