@@ -153,12 +153,14 @@ void CyclicThread::loop() noexcept {
     cycle_time_.record_ns(end - start);
     ++index;
     cycles_.store(index, std::memory_order_relaxed);
+    // The last cycle has no next deadline to miss: counting one here would report a miss that
+    // no cycle's CycleInfo shows (seen when a loaded machine made the last cycle end late).
+    if (control == CycleControl::stop) break;
     deadline = next_deadline_ns(deadline, end, period, missed);
     if (missed > 0) {
       overruns_.fetch_add(1, std::memory_order_relaxed);
       missed_.fetch_add(missed, std::memory_order_relaxed);
     }
-    if (control == CycleControl::stop) break;
   }
   running_.store(false, std::memory_order_release);
 }

@@ -95,12 +95,15 @@ ReplayLog load_replay(const std::string& path, const kinematics::Kinematics& kin
     }
     s.filtered_target_pose = s.target_pose;
     const double state = number(c_state);
-    if (state < 0 || state > static_cast<double>(teleop::SupervisorState::stopped) || state != std::floor(state)) {
+    constexpr auto kLastState = teleop::SupervisorState::robot_gap;  // the enum's last (appended) value
+    if (state < 0 || state > static_cast<double>(kLastState) || state != std::floor(state)) {
       throw std::runtime_error("replay: " + path + ":" + std::to_string(line_number) + ": state " +
-                               std::string(cells[c_state]) + " is not a supervisor state (0..7)");
+                               std::string(cells[c_state]) + " is not a supervisor state (0.." +
+                               std::to_string(static_cast<int>(kLastState)) + ")");
     }
     s.state = static_cast<teleop::SupervisorState>(static_cast<int>(state));
-    s.engaged = s.state == teleop::SupervisorState::teleoperating;
+    s.engaged = s.state == teleop::SupervisorState::teleoperating || s.state == teleop::SupervisorState::device_gap ||
+                s.state == teleop::SupervisorState::robot_gap;
     s.flags = static_cast<std::uint32_t>(number(c_flags));
     s.position_error_mm = number(c_err) * 1e3;
     s.rotation_error_rad = number(c_rot);

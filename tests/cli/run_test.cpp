@@ -101,12 +101,12 @@ TEST(RunCli, ADeviceWithoutForceOutputSaysSoOnceAndForceFeedbackOffSaysNothing) 
     for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
     return n;
   };
-  const std::string line = "force feedback: scripted:line has no force output; running without it";
-  auto r = run_cli("run --sim --device scripted:line --duration 0.3");
+  const std::string line = "force feedback: scripted:line,clutch=always has no force output; running without it";
+  auto r = run_cli("run --sim --device scripted:line,clutch=always --duration 0.3");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(count(r.err, line), 1U) << r.err;
   const auto [path, off] = run_with_config("ffb-off.yaml", "force_feedback:\n  enabled: false\n",
-                                           "--sim --duration 0.3 --device scripted:line");
+                                           "--sim --duration 0.3 --device scripted:line,clutch=always");
   ASSERT_EQ(off.status, 0) << off.err;
   EXPECT_EQ(count(off.err, "force feedback:"), 0U) << off.err;
 }

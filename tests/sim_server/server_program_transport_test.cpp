@@ -25,13 +25,12 @@ namespace {
 using testing::loopback_config;
 using testing::wait_until;
 
-// Under a sanitizer the streaming thread is several times slower than the controller: the
-// program then extrapolates and may stop on stale set-points, which these tests do not measure.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// The functional tests give the streaming thread room: under a sanitizer it is several times
+// slower than the controller, and on a loaded two-core machine a 500 Hz stream misses 20 ms now
+// and then (seen under ctest -j2 beside a build). The stale stop and the watchdog have their own
+// tests below, with their own settings.
 constexpr int kProgramTransportExtrapolation = 50;
-#else
-constexpr int kProgramTransportExtrapolation = 10;
-#endif
+constexpr double kProgramTransportWatchdogHz = 2.0;
 
 ur::RobotClientConfig program_client_config(const SimServer& server) {
   ur::RobotClientConfig config{};
@@ -47,6 +46,7 @@ ur::RobotClientConfig program_client_config(const SimServer& server) {
   config.reconnect_initial_s = 0.05;
   config.reconnect_max_s = 0.2;
   config.program.extrapolate_cycles = kProgramTransportExtrapolation;
+  config.program.watchdog_min_hz = kProgramTransportWatchdogHz;
   return config;
 }
 
