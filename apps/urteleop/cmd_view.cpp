@@ -140,6 +140,7 @@ int view_replay(const ViewCommandOptions& o, const view::ServerConfig& server_co
     clock->last_row = row;
     clock->last_playing = clock->playing;
     view::FrameExtras extras;
+    extras.has_wrench = false;  // a telemetry log records no wrench
     extras.replay_playing = clock->playing;
     view::frame_json(shared_log->rows[row], extras, out);
     return true;

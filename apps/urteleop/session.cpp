@@ -126,6 +126,7 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
     sc.controller.series = config.series;
     sc.controller.tcp_offset = tcp_offset;
     if (setup.sim.initial_q) sc.controller.initial_q_rad = *setup.sim.initial_q;
+    sc.controller.contact = setup.sim.contact;
     server = std::make_unique<sim::SimServer>(sc);
     server->start();
     client_config.host = "127.0.0.1";
@@ -190,8 +191,10 @@ SessionReport run_session(const SessionSetup& setup, const SessionOutput& output
   std::unique_ptr<view::ViewServer> view_server;
   if (output.view) {
     rc.status_out = &view_box;
-    view_server =
-        start_snapshot_view(*output.view, live_hello(config, kin, output.command + ", " + report.robot), view_box);
+    view_server = start_snapshot_view(*output.view,
+                                      live_hello(config, kin, output.command + ", " + report.robot,
+                                                 setup.sim.use_sim ? setup.sim.contact : sim::ContactEnvironment{}),
+                                      view_box);
     announce_view(output.command.c_str(), *view_server);
   }
   if (program) {

@@ -2,6 +2,9 @@
 
 #include "urteleop/config/config_error.hpp"
 #include "urteleop/config/yaml_reader.hpp"
+#include "urteleop/sim/server/server_config.hpp"
+
+#include <filesystem>
 
 #include <cstdio>
 
@@ -38,6 +41,15 @@ SimWiring read_sim_wiring(const std::string& yaml_text, const std::string& sourc
                      std::string(model.name) + "'s limits [" + short_number(model.q_min_rad[i]) + ", " +
                      short_number(model.q_max_rad[i]) + "]");
         }
+      }
+    }
+    if (n["sim_contact"]) {
+      std::filesystem::path file(r.text(n["sim_contact"], "robot.sim_contact"));
+      if (file.is_relative()) file = std::filesystem::path(source).parent_path() / file;
+      try {
+        base.contact = sim::load_server_config(file).controller.contact;
+      } catch (const std::exception& e) {
+        r.fail(n["sim_contact"], "robot.sim_contact", e.what());
       }
     }
   } catch (const YAML::Exception& e) {

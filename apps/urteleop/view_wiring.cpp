@@ -63,15 +63,39 @@ std::unique_ptr<view::ViewServer> start_snapshot_view(const view::ServerConfig& 
   return server;
 }
 
+std::vector<view::ContactShape> contact_shapes(const sim::ContactEnvironment& environment) {
+  std::vector<view::ContactShape> shapes;
+  for (std::size_t i = 0; i < environment.plane_count; ++i) {
+    const sim::ContactPlane& p = environment.planes[i];
+    const math::Vec3 point = p.offset_m * p.normal;  // the plane's point nearest the base
+    view::ContactShape s;
+    s.kind = view::ContactShape::Kind::plane;
+    s.point_m = {point.x(), point.y(), point.z()};
+    s.normal = {p.normal.x(), p.normal.y(), p.normal.z()};
+    shapes.push_back(s);
+  }
+  for (std::size_t i = 0; i < environment.box_count; ++i) {
+    const sim::ContactBox& b = environment.boxes[i];
+    view::ContactShape s;
+    s.kind = view::ContactShape::Kind::box;
+    s.point_m = {b.center_m.x(), b.center_m.y(), b.center_m.z()};
+    s.size_m = {2.0 * b.half_size_m.x(), 2.0 * b.half_size_m.y(), 2.0 * b.half_size_m.z()};
+    shapes.push_back(s);
+  }
+  return shapes;
+}
+
 view::HelloInfo live_hello(const teleop::SessionConfig& config, const kinematics::Kinematics& kinematics,
-                           std::string source) {
+                           std::string source, const sim::ContactEnvironment& contact) {
   view::HelloInfo h;
   h.mode = view::ViewMode::live;
   h.kinematics = &kinematics;
   h.workspace = config.teleop.mapping.workspace;
   h.limits = config.teleop.mapping.limits;
   h.period_s = config.teleop.period_s;
+  if (config.teleop.target_filter.enabled) h.jerk_limit_mps3 = config.teleop.target_filter.linear.jerk;
   h.source = std::move(source);
+  h.contacts = contact_shapes(contact);
   return h;
 }
 

@@ -3,6 +3,7 @@
 // options, and a ViewServer fed from the session's status snapshots (docs/VIEW.md).
 
 #include "urteleop/runtime/latest_box.hpp"
+#include "urteleop/sim/model/contact.hpp"
 #include "urteleop/teleop/realtime_session.hpp"
 #include "urteleop/teleop/session_config.hpp"
 #include "urteleop/view/frames.hpp"
@@ -13,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace urteleop::app {
 
@@ -34,9 +36,13 @@ std::unique_ptr<view::ViewServer> start_snapshot_view(const view::ServerConfig& 
                                                       const runtime::LatestBox<teleop::StatusSnapshot>& box,
                                                       view::FrameExtras extras = {});
 
-/// The hello of a teleoperation session (limits and workspace from its configuration).
+/// The view's shapes of a simulator's contact environment (base frame).
+std::vector<view::ContactShape> contact_shapes(const sim::ContactEnvironment& environment);
+
+/// The hello of a teleoperation session (limits, workspace and the target filter's jerk limit
+/// from its configuration; `contact`: the embedded simulator's surfaces, none for a real robot).
 view::HelloInfo live_hello(const teleop::SessionConfig& config, const kinematics::Kinematics& kinematics,
-                           std::string source);
+                           std::string source, const sim::ContactEnvironment& contact = {});
 
 /// Says where the view is on stderr (always, also in JSON mode: a script needs the address).
 void announce_view(const char* command, const view::ViewServer& server);

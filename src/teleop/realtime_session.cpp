@@ -152,8 +152,16 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     s.q_rad = robot.q;
     s.tcp_pose = robot.tcp_pose;
     s.tcp_twist = robot.tcp_twist;
-    s.target_pose = result.record.target_pose;
+    s.target_pose = result.record.raw_target_pose;
     s.filtered_target_pose = result.record.target_pose;
+    s.contact_wrench = robot.tcp_force;
+    if (config.force_loop != nullptr) {
+      // The device's force, turned into the base frame like the device's motion is.
+      const std::array<double, 3> f = config.force_loop->report().force_n;
+      const math::Vec3 base = teleop.mapping().config().device_to_robot * math::Vec3(f[0], f[1], f[2]);
+      s.has_feedback_force = true;
+      s.feedback_force_n = {base.x(), base.y(), base.z()};
+    }
     s.tcp_speed_mps = derivatives.speed_mps;
     s.tcp_acceleration_mps2 = derivatives.acceleration_mps2;
     s.tcp_jerk_mps3 = derivatives.jerk_mps3;

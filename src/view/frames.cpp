@@ -106,6 +106,10 @@ std::string reason_of(const teleop::StatusSnapshot& s) {
       return "invalid input (non-finite or implausible)";
     case teleop::SupervisorState::stopped:
       return "stopped";
+    case teleop::SupervisorState::device_gap:
+      return "the device is silent: holding the last target";
+    case teleop::SupervisorState::robot_gap:
+      return "the robot's state is late: holding the last target";
   }
   char held[160] = "";
   if (teleop::describe_flags(s.flags, held, sizeof held) > 0) return std::string("limited: ") + held;
@@ -202,12 +206,8 @@ void frame_json(const teleop::StatusSnapshot& s, const FrameExtras& extras, std:
   f.text("robot_mode", ur::to_string(s.robot_mode));
   f.text("safety_mode", ur::to_string(s.safety_mode));
   f.text("reason", extras.has_target ? reason_of(s) : "read-only view: no operator target");
-  if (extras.contact_wrench) {
-    f.array("wrench", *extras.contact_wrench);
-  }
-  if (extras.feedback_force_n) {
-    f.array("feedback_n", *extras.feedback_force_n);
-  }
+  if (extras.has_wrench) f.array("wrench", s.contact_wrench);
+  if (s.has_feedback_force) f.array("feedback_n", s.feedback_force_n);
   if (extras.replay_playing) {
     f.boolean("playing", true);
   }
@@ -223,6 +223,7 @@ teleop::StatusSnapshot snapshot_of_robot(const ur::RobotState& state, double tim
   s.tcp_twist = state.tcp_twist;
   s.target_pose = state.tcp_pose;
   s.filtered_target_pose = state.tcp_pose;
+  s.contact_wrench = state.tcp_force;
   s.tcp_speed_mps = std::sqrt(state.tcp_twist[0] * state.tcp_twist[0] + state.tcp_twist[1] * state.tcp_twist[1] +
                               state.tcp_twist[2] * state.tcp_twist[2]);
   s.robot_mode = state.robot_mode;

@@ -2,13 +2,15 @@
 """The live view in a real browser: Debian's chromium, headless, driven over the DevTools
 protocol on a pipe (--remote-debugging-pipe; no extra packages). Two scenarios:
 
-  browser_check.py demo   URTELEOP OUTDIR   `urteleop demo --view 0 --duration 10`
+  browser_check.py demo   URTELEOP OUTDIR   `urteleop demo --view 0 --duration 10` over a table
   browser_check.py replay URTELEOP OUTDIR   a short demo logged to CSV, then `urteleop view --replay`
 
 Checks, from the page's own counters (window.urteleopView) and the server's record of the frames
 it sent (GET /frame?seq=N): frames arrive at >= 30 per second, WebGL renders, the joint angles the
 page shows equal those in the frame the robot state made, the arm drawn from the DH table puts the
-TCP where the robot says it is, and no JavaScript error occurred. Saves a screenshot in OUTDIR.
+TCP where the robot says it is, and no JavaScript error occurred; in the demo, that the simulator's
+table is drawn and the contact wrench arrow shows while the tool touches it. Saves a screenshot in
+OUTDIR.
 Exit 77 (ctest: skipped) when chromium is not installed.
 """
 
@@ -202,9 +204,27 @@ def warm_up(urteleop, chrome):
         proc.wait(timeout=30)
 
 
+# A table the demo's tool touches: the demo's TCP starts at z = 0.647 m and its scripted operator
+# (seed 1) takes it between 0.637 and 0.652 m in 10 s; with the tool's 1 cm sphere this surface is
+# touched below 0.6455 m, about half of the run, pressed up to about 9 mm (some 40 N at 5000 N/m,
+# far under the 150 N stop).
+DEMO_TABLE_Z_M = 0.6355
+
+
+def demo_config(outdir):
+    sim = os.path.join(outdir, "view_demo_sim.yaml")
+    with open(sim, "w") as f:
+        f.write("contact:\n  planes:\n    - {normal: [0, 0, 1], offset: %g, stiffness: 5000}\n" % DEMO_TABLE_Z_M)
+    session = os.path.join(outdir, "view_demo.yaml")
+    with open(session, "w") as f:
+        f.write("robot:\n  sim_contact: view_demo_sim.yaml\n")
+    return session
+
+
 def run_demo(urteleop, outdir, chrome):
     warm_up(urteleop, chrome)
-    proc, url = start_view([urteleop, "demo", "--view", "0", "--duration", "10", "--json"])
+    proc, url = start_view([urteleop, "demo", "--config", demo_config(outdir), "--view", "0", "--duration", "10",
+                            "--json"])
     try:
         chrome.open(url + "?report=1")
         started = time.monotonic()
@@ -227,10 +247,21 @@ def run_demo(urteleop, outdir, chrome):
         report = http_json(url + "report")  # what the page POSTed itself (every 0.5 s)
         if report.get("frames", 0) < 10:
             fail("the page's own report to /report shows no frames: " + json.dumps(report)[:300])
+        # The table: drawn from the hello, and the wrench arrow whenever the tool presses on it.
+        wait_for(chrome, "window.urteleopView.wrenchFrames > 0", "a frame with the contact wrench drawn", timeout=6)
+        stats = json.loads(chrome.evaluate("JSON.stringify(window.urteleopView)"))
+        print(f"demo: {stats['contactsDrawn']} contact shape drawn; the wrench arrow in {stats['wrenchFrames']} "
+              f"of {stats['framesApplied']} frames, up to {stats['maxWrenchN']:.1f} N", flush=True)
+        if stats["contactsDrawn"] != 1:
+            fail(f"the page drew {stats['contactsDrawn']} contact shapes, the simulator has 1")
         banner = chrome.evaluate("document.getElementById('banner-state').textContent")
         print(f"demo: banner '{banner}'", flush=True)
         chrome.evaluate("document.querySelector('[data-view=iso]').click(), true")
         time.sleep(0.5)
+        # The picture with the tool on the table, when it gets there before the run ends.
+        deadline = time.monotonic() + 3
+        while time.monotonic() < deadline and not chrome.evaluate("window.urteleopView.wrenchNowN > 5"):
+            time.sleep(0.05)
         chrome.screenshot(os.path.join(outdir, "view_demo.png"))
         errors = stats["errors"] + [json.dumps(e)[:300] for e in chrome.exceptions()]
         if errors:

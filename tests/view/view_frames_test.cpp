@@ -73,14 +73,21 @@ TEST(ViewFrames, FrameHoldsTheJointAnglesAndPosesAndTurnsNonFiniteIntoNull) {
   EXPECT_TRUE(j["jerk"].is_null());
   EXPECT_EQ(j["state"], "robot-not-ready");
   EXPECT_EQ(j["reason"], "robot not ready (POWER_OFF)");
-  EXPECT_FALSE(j.contains("wrench"));  // only when force feedback provides it
-  FrameExtras extras;
-  extras.contact_wrench = std::array<double, 6>{1, 2, 3, 0.1, 0.2, 0.3};
-  extras.feedback_force_n = std::array<double, 3>{-1, -2, -3};
-  frame_json(s, extras, out);
+  // The snapshot's wrench always; the device's force only when a force loop gave one.
+  EXPECT_EQ(j["wrench"].size(), 6U);
+  EXPECT_FALSE(j.contains("feedback_n"));
+  s.contact_wrench = {1, 2, 3, 0.1, 0.2, 0.3};
+  s.has_feedback_force = true;
+  s.feedback_force_n = {-1, -2, -3};
+  frame_json(s, {}, out);
   const nlohmann::json k = nlohmann::json::parse(out);
   EXPECT_DOUBLE_EQ(k["wrench"][2].get<double>(), 3.0);
+  EXPECT_DOUBLE_EQ(k["wrench"][5].get<double>(), 0.3);
   EXPECT_DOUBLE_EQ(k["feedback_n"][0].get<double>(), -1.0);
+  FrameExtras no_wrench;
+  no_wrench.has_wrench = false;
+  frame_json(s, no_wrench, out);
+  EXPECT_FALSE(nlohmann::json::parse(out).contains("wrench"));
   s.safety_mode = ur::SafetyMode::protective_stop;
   frame_json(s, {}, out);
   EXPECT_EQ(nlohmann::json::parse(out)["reason"], "protective stop");

@@ -34,17 +34,19 @@ struct StatusSnapshot {
   ur::SafetyMode safety_mode{ur::SafetyMode::normal};
   std::uint64_t missed_deadlines{0};
   // What the live view draws (docs/VIEW.md); fixed arrays, so that publishing allocates nothing.
-  std::uint64_t robot_sequence{0};      // the robot state's sequence (0: none yet)
-  std::array<double, 6> q_rad{};        // joint angles from the robot state
-  std::array<double, 6> tcp_pose{};     // the robot's TCP pose (UR pose vector)
-  std::array<double, 6> tcp_twist{};    // its reported TCP speed
-  std::array<double, 6> target_pose{};  // the mapping's target (after the limits)
-  std::array<double, 6>
-      filtered_target_pose{};               // the target the controller tracks (= target_pose until a filter exists)
-  double tcp_speed_mps{0.0};                // |linear TCP speed|
-  double tcp_acceleration_mps2{0.0};        // from successive fresh robot states
-  double tcp_jerk_mps3{0.0};                // from successive accelerations
-  const char* implausible_reason{nullptr};  // static text; nullptr: none
+  std::uint64_t robot_sequence{0};               // the robot state's sequence (0: none yet)
+  std::array<double, 6> q_rad{};                 // joint angles from the robot state
+  std::array<double, 6> tcp_pose{};              // the robot's TCP pose (UR pose vector)
+  std::array<double, 6> tcp_twist{};             // its reported TCP speed
+  std::array<double, 6> target_pose{};           // the mapping's target (after the limits)
+  std::array<double, 6> filtered_target_pose{};  // the target filter's output, which the controller tracks
+  std::array<double, 6> contact_wrench{};        // the robot's TCP wrench (RobotState::tcp_force), base frame
+  bool has_feedback_force{false};                // a force loop runs: feedback_force_n is its latest output
+  std::array<double, 3> feedback_force_n{};      // the force sent to the device, in the robot base frame
+  double tcp_speed_mps{0.0};                     // |linear TCP speed|
+  double tcp_acceleration_mps2{0.0};             // from successive fresh robot states
+  double tcp_jerk_mps3{0.0};                     // from successive accelerations
+  const char* implausible_reason{nullptr};       // static text; nullptr: none
 };
 
 struct RealtimeSessionConfig {

@@ -40,12 +40,11 @@ struct HelloInfo {
 
 std::string hello_json(const HelloInfo& info);
 
-/// Optional parts of a frame that the snapshot does not carry (yet): the contact wrench at the
-/// TCP and the force sent to the device, both in the robot base frame.
+/// What a frame shows beside its snapshot (which carries the contact wrench and the device's
+/// force itself).
 struct FrameExtras {
-  bool has_target{true};                                  // false: a read-only robot view (no operator target)
-  std::optional<std::array<double, 6>> contact_wrench{};  // N, N·m
-  std::optional<std::array<double, 3>> feedback_force_n{};
+  bool has_target{true};  // false: a read-only robot view (no operator target)
+  bool has_wrench{true};  // false: the source has no wrench (a telemetry log)
   bool replay_playing{false};
 };
 

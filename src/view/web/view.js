@@ -20,6 +20,11 @@ const stats = {
   shown: null,        // the last frame drawn: its number, the joint angles as shown
   disconnects: 0,
   socketLog: [],      // when the WebSocket opened and closed (and its close code)
+  contactsDrawn: 0,   // contact shapes of the hello added to the scene
+  wrenchFrames: 0,    // frames drawn with the contact wrench arrow visible
+  maxWrenchN: 0,      // the largest contact force drawn (N)
+  wrenchNowN: 0,      // the contact force of the frame drawn last (0: no arrow)
+  feedbackFrames: 0,  // frames drawn with the device force arrow visible
 };
 window.urteleopView = stats;
 // The share of the 3D canvas that is not background: proof that WebGL drew the scene.
@@ -218,11 +223,13 @@ function addContact(c) {
   mesh.position.set(...c.point_m);
   scene.add(mesh);
   contactMeshes.push(mesh);
+  stats.contactsDrawn = contactMeshes.length;
 }
 
 const qCells = [...document.querySelectorAll('#joints td.q')];
 const stateClass = {
   teleoperating: 'ok', idle: 'idle', 'waiting-for-robot': 'waiting', 'device-stale': 'warn', 'robot-stale': 'warn',
+  'device-gap': 'warn', 'robot-gap': 'warn',
   'robot-not-ready': 'warn', 'invalid-input': 'fault', stopped: 'fault',
 };
 
@@ -250,8 +257,11 @@ function onFrame(f) {
     tcpTrail.push(f.tcp);
     if (hasTarget) { targetTrail.push(f.target); filteredTrail.push(f.target_f); }
   }
-  showForce(wrenchArrow, f.wrench, f.tcp);
+  const wrenchN = showForce(wrenchArrow, f.wrench, f.tcp);
+  stats.wrenchNowN = wrenchArrow.visible ? wrenchN : 0;
+  if (wrenchArrow.visible) { stats.wrenchFrames++; stats.maxWrenchN = Math.max(stats.maxWrenchN, wrenchN); }
   showForce(feedbackArrow, f.feedback_n, f.tcp);
+  if (feedbackArrow.visible) stats.feedbackFrames++;
 
   const shownDeg = f.q.map(v => (v * 180 / Math.PI).toFixed(2));
   qCells.forEach((c, i) => { c.textContent = shownDeg[i]; });
@@ -277,15 +287,17 @@ function onFrame(f) {
   };
 }
 
+// Draws `force` (N) as an arrow from the TCP; returns its magnitude.
 function showForce(arrow, force, tcpPose) {
-  if (!Array.isArray(force)) { arrow.visible = false; return; }
+  if (!Array.isArray(force)) { arrow.visible = false; return 0; }
   const v = new THREE.Vector3(force[0], force[1], force[2]);
   const n = v.length();
   arrow.visible = n > 1e-3;
-  if (!arrow.visible) return;
+  if (!arrow.visible) return n;
   arrow.position.set(tcpPose[0], tcpPose[1], tcpPose[2]);
   arrow.setDirection(v.normalize());
   arrow.setLength(Math.max(0.02, n * kForceScale_m_per_N));
+  return n;
 }
 
 // ---- replay controls ----
