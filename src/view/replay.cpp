@@ -95,9 +95,9 @@ ReplayLog load_replay(const std::string& path, const kinematics::Kinematics& kin
     }
     s.filtered_target_pose = s.target_pose;
     const double state = number(c_state);
-    if (state < 0 || state > static_cast<double>(teleop::SupervisorState::stopped) || state != std::floor(state)) {
+    if (state < 0 || state > static_cast<double>(teleop::SupervisorState::robot_gap) || state != std::floor(state)) {
       throw std::runtime_error("replay: " + path + ":" + std::to_string(line_number) + ": state " +
-                               std::string(cells[c_state]) + " is not a supervisor state (0..7)");
+                               std::string(cells[c_state]) + " is not a supervisor state (0..8)");
     }
     s.state = static_cast<teleop::SupervisorState>(static_cast<int>(state));
     s.engaged = s.state == teleop::SupervisorState::teleoperating;

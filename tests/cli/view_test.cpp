@@ -14,8 +14,10 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <regex>
 #include <string>
@@ -121,6 +123,67 @@ TEST(ViewCli, TheRobotViewShowsTheSimulatorsJointsReadOnly) {
   for (std::size_t i = 0; i < 6; ++i) EXPECT_NEAR((*frame)["q"][i].get<double>(), initial_q[i], 1e-4) << i;
   EXPECT_FALSE(frame->contains("target"));
   EXPECT_EQ((*frame)["robot_mode"], "RUNNING");
+}
+
+// The demo over the simulator's contact shapes (robot.sim_contact): the hello lists them and the
+// target filter's jerk limit; the frames carry the filtered target and the robot's wrench, which
+// the table the tool starts on makes non-zero.
+TEST(ViewCli, TheDemoViewShowsTheContactShapesAndTheWrench) {
+  const std::string stem = "/tmp/urteleop-view-cli-" + std::to_string(::getpid());
+  // The demo's TCP starts at z = 0.6471 m (ur10, the simulator's initial joints); its 1 cm
+  // sphere dips 1 mm into this table.
+  std::ofstream(stem + "-sim.yaml") << "contact:\n  planes:\n    - {normal: [0, 0, 1], offset: 0.6381}\n"
+                                       "  boxes:\n    - {center: [0.5, 0.2, 0.1], size: [0.2, 0.1, 0.3]}\n";
+  std::ofstream(stem + ".yaml") << "robot:\n  sim_contact: " << stem << "-sim.yaml\n";
+  ChildProcess demo({"demo", "--config", stem + ".yaml", "--view", "0", "--duration", "4", "--json"});
+  ASSERT_TRUE(demo.wait_for_text("view at http://", 10s, true)) << demo.err();
+  const int port = view_port_from(demo.err());
+  ASSERT_NE(port, 0) << demo.err();
+  ViewCliSocket ws(port);
+  ASSERT_TRUE(ws.ok());
+  const auto hello = ws.message();
+  ASSERT_TRUE(hello && hello->is_object());
+  EXPECT_DOUBLE_EQ((*hello)["limits"]["linear_jerk_mps3"].get<double>(), 10.0);
+  const nlohmann::json& contacts = (*hello)["contacts"];
+  ASSERT_EQ(contacts.size(), 2U) << hello->dump();
+  EXPECT_EQ(contacts[0]["kind"], "plane");
+  EXPECT_DOUBLE_EQ(contacts[0]["point_m"][2].get<double>(), 0.6381);
+  EXPECT_DOUBLE_EQ(contacts[0]["normal"][2].get<double>(), 1.0);
+  EXPECT_EQ(contacts[1]["kind"], "box");
+  EXPECT_DOUBLE_EQ(contacts[1]["point_m"][0].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(contacts[1]["size_m"][2].get<double>(), 0.3);
+  double max_fz_n = 0.0;
+  bool filtered_differs = false;
+  for (int i = 0; i < 150; ++i) {
+    const auto frame = ws.message();
+    ASSERT_TRUE(frame && frame->is_object());
+    ASSERT_EQ((*frame)["wrench"].size(), 6U) << frame->dump();
+    max_fz_n = std::max(max_fz_n, (*frame)["wrench"][2].get<double>());
+    filtered_differs = filtered_differs || (*frame)["target_f"] != (*frame)["target"];
+    EXPECT_FALSE(frame->contains("feedback_n"));  // the scripted device has no force output
+  }
+  EXPECT_GT(max_fz_n, 1.0);
+  EXPECT_TRUE(filtered_differs);
+  EXPECT_EQ(demo.wait_exit(20s), std::optional<int>(0)) << demo.err();
+  std::remove((stem + "-sim.yaml").c_str());
+  std::remove((stem + ".yaml").c_str());
+}
+
+// A sim_contact file that is missing or wrong: the session file's line and key, then the cause.
+TEST(ViewCli, ABadSimContactFileNamesBothFiles) {
+  const std::string stem = "/tmp/urteleop-view-cli-bad-" + std::to_string(::getpid());
+  std::ofstream(stem + "-sim.yaml") << "contact:\n  planes:\n    - {normal: [0, 0, 0], offset: 0.5}\n";
+  std::ofstream(stem + ".yaml") << "robot:\n  sim: true\n  sim_contact: " << stem << "-sim.yaml\n";
+  const auto r = run_cli("demo --config " + stem + ".yaml --duration 1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(stem + ".yaml:3: robot.sim_contact: " + stem + "-sim.yaml:3"), std::string::npos) << r.err;
+  std::ofstream(stem + ".yaml") << "robot:\n  sim_contact: nowhere.yaml\n";
+  const auto missing = run_cli("demo --config " + stem + ".yaml --duration 1");
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.err.find(stem + ".yaml:2: robot.sim_contact: "), std::string::npos) << missing.err;
+  EXPECT_NE(missing.err.find("/tmp/nowhere.yaml"), std::string::npos) << missing.err;
+  std::remove((stem + "-sim.yaml").c_str());
+  std::remove((stem + ".yaml").c_str());
 }
 
 TEST(ViewCli, UsageErrorsNameTheOption) {

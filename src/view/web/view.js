@@ -139,9 +139,22 @@ let trailsOn = true;
 
 let workspaceBox = null;
 const contactMeshes = [];
-const wrenchArrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, 1), new THREE.Vector3(), 0.1, 0xef5350);
-const feedbackArrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, 1), new THREE.Vector3(), 0.1, 0x66bb6a);
-wrenchArrow.visible = feedbackArrow.visible = false;
+// A force arrow: a shaft and a head along +y, scaled to the force (ArrowHelper's line is one
+// pixel wide, too thin to see at the arm's scale). Drawn over the arm, which it may run along.
+function forceArrow(color) {
+  const material = new THREE.MeshBasicMaterial({ color, depthTest: false, transparent: true, opacity: 0.9 });
+  const shaft = new THREE.Mesh(new THREE.CylinderGeometry(0.008, 0.008, 1, 12), material);
+  const head = new THREE.Mesh(new THREE.ConeGeometry(0.025, 1, 16), material);
+  const arrow = new THREE.Group();
+  arrow.add(shaft, head);
+  arrow.shaft = shaft;
+  arrow.head = head;
+  shaft.renderOrder = head.renderOrder = 10;
+  arrow.visible = false;
+  return arrow;
+}
+const wrenchArrow = forceArrow(0xef5350);
+const feedbackArrow = forceArrow(0x66bb6a);
 scene.add(wrenchArrow, feedbackArrow);
 const kForceScale_m_per_N = 0.01;  // 10 N draws 10 cm
 
@@ -295,8 +308,13 @@ function showForce(arrow, force, tcpPose) {
   arrow.visible = n > 1e-3;
   if (!arrow.visible) return n;
   arrow.position.set(tcpPose[0], tcpPose[1], tcpPose[2]);
-  arrow.setDirection(v.normalize());
-  arrow.setLength(Math.max(0.02, n * kForceScale_m_per_N));
+  arrow.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), v.normalize());
+  const length = Math.max(0.02, n * kForceScale_m_per_N);
+  const headLength = Math.min(0.06, 0.4 * length);
+  arrow.shaft.scale.set(1, length - headLength, 1);
+  arrow.shaft.position.y = (length - headLength) / 2;
+  arrow.head.scale.set(1, headLength, 1);
+  arrow.head.position.y = length - headLength / 2;
   return n;
 }
 
