@@ -205,9 +205,9 @@ def warm_up(urteleop, chrome):
 
 
 # A table the demo's tool touches: the demo's TCP starts at z = 0.647 m and its scripted operator
-# (seed 1) takes it between 0.637 and 0.652 m in 10 s; with the tool's 1 cm sphere this surface is
-# touched below 0.6455 m, about half of the run, pressed up to about 9 mm (some 40 N at 5000 N/m,
-# far under the 150 N stop).
+# (seed 1) takes it between 0.637 and 0.652 m in 10 s without a table; with the tool's 1 cm
+# sphere this surface is touched below 0.6455 m, for most of the run, up to about 40 N at 5000 N/m
+# (far under the 150 N stop).
 DEMO_TABLE_Z_M = 0.6355
 
 

@@ -117,7 +117,10 @@ TEST_F(ViewReplayTest, JointAnglesComeBackFromTheLoggedPosesContinuously) {
       r.time_s = t;
       r.actual_pose = math::to_ur_pose(kin.forward(q));
       r.target_pose = r.actual_pose;
-      r.state = static_cast<std::uint8_t>(teleop::SupervisorState::teleoperating);
+      // A short robot gap in the middle: the last of the states, appended after `stopped`.
+      const bool gap = i == 20;
+      r.state =
+          static_cast<std::uint8_t>(gap ? teleop::SupervisorState::robot_gap : teleop::SupervisorState::teleoperating);
       log.push(r);
     }
     log.close();
@@ -130,6 +133,7 @@ TEST_F(ViewReplayTest, JointAnglesComeBackFromTheLoggedPosesContinuously) {
     for (std::size_t j = 0; j < 6; ++j) EXPECT_NEAR(replay.rows[i].q_rad[j], qs[i][j], 1e-6) << i << "," << j;
   }
   EXPECT_TRUE(replay.rows[10].engaged);
+  EXPECT_EQ(replay.rows[20].state, teleop::SupervisorState::robot_gap);
   EXPECT_EQ(row_at(replay, -1.0), 0U);
   EXPECT_EQ(row_at(replay, 0.1), 12U);  // 12 · 0.008 = 0.096 ≤ 0.1 < 0.104
   EXPECT_EQ(row_at(replay, 100.0), 49U);
