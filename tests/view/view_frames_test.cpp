@@ -73,14 +73,21 @@ TEST(ViewFrames, FrameHoldsTheJointAnglesAndPosesAndTurnsNonFiniteIntoNull) {
   EXPECT_TRUE(j["jerk"].is_null());
   EXPECT_EQ(j["state"], "robot-not-ready");
   EXPECT_EQ(j["reason"], "robot not ready (POWER_OFF)");
-  EXPECT_FALSE(j.contains("wrench"));  // only when force feedback provides it
-  FrameExtras extras;
-  extras.contact_wrench = std::array<double, 6>{1, 2, 3, 0.1, 0.2, 0.3};
-  extras.feedback_force_n = std::array<double, 3>{-1, -2, -3};
-  frame_json(s, extras, out);
+  // The snapshot's wrench always; the device's force only when a force loop gave one.
+  EXPECT_EQ(j["wrench"].size(), 6U);
+  EXPECT_FALSE(j.contains("feedback_n"));
+  s.contact_wrench = {1, 2, 3, 0.1, 0.2, 0.3};
+  s.has_feedback_force = true;
+  s.feedback_force_n = {-1, -2, -3};
+  frame_json(s, {}, out);
   const nlohmann::json k = nlohmann::json::parse(out);
   EXPECT_DOUBLE_EQ(k["wrench"][2].get<double>(), 3.0);
+  EXPECT_DOUBLE_EQ(k["wrench"][5].get<double>(), 0.3);
   EXPECT_DOUBLE_EQ(k["feedback_n"][0].get<double>(), -1.0);
+  FrameExtras no_wrench;
+  no_wrench.has_wrench = false;
+  frame_json(s, no_wrench, out);
+  EXPECT_FALSE(nlohmann::json::parse(out).contains("wrench"));
   s.safety_mode = ur::SafetyMode::protective_stop;
   frame_json(s, {}, out);
   EXPECT_EQ(nlohmann::json::parse(out)["reason"], "protective stop");
@@ -110,7 +117,10 @@ TEST_F(ViewReplayTest, JointAnglesComeBackFromTheLoggedPosesContinuously) {
       r.time_s = t;
       r.actual_pose = math::to_ur_pose(kin.forward(q));
       r.target_pose = r.actual_pose;
-      r.state = static_cast<std::uint8_t>(teleop::SupervisorState::teleoperating);
+      // A short robot gap in the middle: the last of the states, appended after `stopped`.
+      const bool gap = i == 20;
+      r.state =
+          static_cast<std::uint8_t>(gap ? teleop::SupervisorState::robot_gap : teleop::SupervisorState::teleoperating);
       log.push(r);
     }
     log.close();
@@ -123,6 +133,7 @@ TEST_F(ViewReplayTest, JointAnglesComeBackFromTheLoggedPosesContinuously) {
     for (std::size_t j = 0; j < 6; ++j) EXPECT_NEAR(replay.rows[i].q_rad[j], qs[i][j], 1e-6) << i << "," << j;
   }
   EXPECT_TRUE(replay.rows[10].engaged);
+  EXPECT_EQ(replay.rows[20].state, teleop::SupervisorState::robot_gap);
   EXPECT_EQ(row_at(replay, -1.0), 0U);
   EXPECT_EQ(row_at(replay, 0.1), 12U);  // 12 · 0.008 = 0.096 ≤ 0.1 < 0.104
   EXPECT_EQ(row_at(replay, 100.0), 49U);

@@ -20,6 +20,11 @@ const stats = {
   shown: null,        // the last frame drawn: its number, the joint angles as shown
   disconnects: 0,
   socketLog: [],      // when the WebSocket opened and closed (and its close code)
+  contactsDrawn: 0,   // contact shapes of the hello added to the scene
+  wrenchFrames: 0,    // frames drawn with the contact wrench arrow visible
+  maxWrenchN: 0,      // the largest contact force drawn (N)
+  wrenchNowN: 0,      // the contact force of the frame drawn last (0: no arrow)
+  feedbackFrames: 0,  // frames drawn with the device force arrow visible
 };
 window.urteleopView = stats;
 // The share of the 3D canvas that is not background: proof that WebGL drew the scene.
@@ -134,9 +139,22 @@ let trailsOn = true;
 
 let workspaceBox = null;
 const contactMeshes = [];
-const wrenchArrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, 1), new THREE.Vector3(), 0.1, 0xef5350);
-const feedbackArrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, 1), new THREE.Vector3(), 0.1, 0x66bb6a);
-wrenchArrow.visible = feedbackArrow.visible = false;
+// A force arrow: a shaft and a head along +y, scaled to the force (ArrowHelper's line is one
+// pixel wide, too thin to see at the arm's scale). Drawn over the arm, which it may run along.
+function forceArrow(color) {
+  const material = new THREE.MeshBasicMaterial({ color, depthTest: false, transparent: true, opacity: 0.9 });
+  const shaft = new THREE.Mesh(new THREE.CylinderGeometry(0.008, 0.008, 1, 12), material);
+  const head = new THREE.Mesh(new THREE.ConeGeometry(0.025, 1, 16), material);
+  const arrow = new THREE.Group();
+  arrow.add(shaft, head);
+  arrow.shaft = shaft;
+  arrow.head = head;
+  shaft.renderOrder = head.renderOrder = 10;
+  arrow.visible = false;
+  return arrow;
+}
+const wrenchArrow = forceArrow(0xef5350);
+const feedbackArrow = forceArrow(0x66bb6a);
 scene.add(wrenchArrow, feedbackArrow);
 const kForceScale_m_per_N = 0.01;  // 10 N draws 10 cm
 
@@ -218,11 +236,13 @@ function addContact(c) {
   mesh.position.set(...c.point_m);
   scene.add(mesh);
   contactMeshes.push(mesh);
+  stats.contactsDrawn = contactMeshes.length;
 }
 
 const qCells = [...document.querySelectorAll('#joints td.q')];
 const stateClass = {
   teleoperating: 'ok', idle: 'idle', 'waiting-for-robot': 'waiting', 'device-stale': 'warn', 'robot-stale': 'warn',
+  'device-gap': 'warn', 'robot-gap': 'warn',
   'robot-not-ready': 'warn', 'invalid-input': 'fault', stopped: 'fault',
 };
 
@@ -250,8 +270,11 @@ function onFrame(f) {
     tcpTrail.push(f.tcp);
     if (hasTarget) { targetTrail.push(f.target); filteredTrail.push(f.target_f); }
   }
-  showForce(wrenchArrow, f.wrench, f.tcp);
+  const wrenchN = showForce(wrenchArrow, f.wrench, f.tcp);
+  stats.wrenchNowN = wrenchArrow.visible ? wrenchN : 0;
+  if (wrenchArrow.visible) { stats.wrenchFrames++; stats.maxWrenchN = Math.max(stats.maxWrenchN, wrenchN); }
   showForce(feedbackArrow, f.feedback_n, f.tcp);
+  if (feedbackArrow.visible) stats.feedbackFrames++;
 
   const shownDeg = f.q.map(v => (v * 180 / Math.PI).toFixed(2));
   qCells.forEach((c, i) => { c.textContent = shownDeg[i]; });
@@ -277,15 +300,22 @@ function onFrame(f) {
   };
 }
 
+// Draws `force` (N) as an arrow from the TCP; returns its magnitude.
 function showForce(arrow, force, tcpPose) {
-  if (!Array.isArray(force)) { arrow.visible = false; return; }
+  if (!Array.isArray(force)) { arrow.visible = false; return 0; }
   const v = new THREE.Vector3(force[0], force[1], force[2]);
   const n = v.length();
   arrow.visible = n > 1e-3;
-  if (!arrow.visible) return;
+  if (!arrow.visible) return n;
   arrow.position.set(tcpPose[0], tcpPose[1], tcpPose[2]);
-  arrow.setDirection(v.normalize());
-  arrow.setLength(Math.max(0.02, n * kForceScale_m_per_N));
+  arrow.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), v.normalize());
+  const length = Math.max(0.02, n * kForceScale_m_per_N);
+  const headLength = Math.min(0.06, 0.4 * length);
+  arrow.shaft.scale.set(1, length - headLength, 1);
+  arrow.shaft.position.y = (length - headLength) / 2;
+  arrow.head.scale.set(1, headLength, 1);
+  arrow.head.position.y = length - headLength / 2;
+  return n;
 }
 
 // ---- replay controls ----
