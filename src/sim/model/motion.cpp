@@ -166,9 +166,9 @@ MotionStep MovejGenerator::step(const JointState& /*current*/, double dt_s, Moti
 
 MovelGenerator::MovelGenerator(const math::Pose& start, const math::Pose& goal, double a_mps2, double v_mps, double t_s)
     : start_(start),
-      displacement_m(goal.position_m - start.position_m),
+      displacement_m_(goal.position_m - start.position_m),
       rotation_body_(math::log_so3(start.rotation.transpose() * goal.rotation)) {
-  const double length_m = displacement_m.norm();
+  const double length_m = displacement_m_.norm();
   const double angle_rad = rotation_body_.norm();
   const Trapezoid linear = Trapezoid::for_limits(length_m, a_mps2, v_mps);
   const Trapezoid angular = Trapezoid::for_limits(angle_rad, a_mps2, v_mps);
@@ -178,7 +178,7 @@ MovelGenerator::MovelGenerator(const math::Pose& start, const math::Pose& goal, 
 }
 
 math::Pose MovelGenerator::pose_at(double s) const {
-  return {start_.position_m + s * displacement_m, start_.rotation * math::exp_so3(s * rotation_body_)};
+  return {start_.position_m + s * displacement_m_, start_.rotation * math::exp_so3(s * rotation_body_)};
 }
 
 MotionStep MovelGenerator::step(const JointState& current, double dt_s, MotionContext context) {
@@ -193,7 +193,7 @@ MotionStep MovelGenerator::step(const JointState& current, double dt_s, MotionCo
   out.state.q_rad = *q;
   // TCP twist of the path: v = Δp·ṡ; ω (base) = R(s)·w·ṡ = R0·w·ṡ, since exp(s[w]×)·w = w.
   Vec6 twist;
-  twist << displacement_m * sd, start_.rotation * rotation_body_ * sd;
+  twist << displacement_m_ * sd, start_.rotation * rotation_body_ * sd;
   Vec6 qd;
   if (!joint_speeds_for(context.kinematics, context.jacobian, *q, twist, qd))
     return faulted(current, MotionFault::singular);

@@ -134,7 +134,7 @@ class MovelGenerator {
 
  private:
   math::Pose start_{};
-  math::Vec3 displacement_m{math::Vec3::Zero()};
+  math::Vec3 displacement_m_{math::Vec3::Zero()};
   math::Vec3 rotation_body_{math::Vec3::Zero()};  // log(R0ᵀ·R1)
   Trapezoid profile_{};
   double elapsed_s_{0.0};
