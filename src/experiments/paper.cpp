@@ -203,7 +203,10 @@ TeleopRun run_teleop(const MotionSpec& motion, teleop::ControllerKind controller
   config.teleop.mapping.filter_cutoff_hz = options.filter_cutoff_hz;
   config.teleop.controller = controller;
   config.teleop.target_filter.enabled = filter_target;
+  config.teleop.target_filter.linear = options.target_filter_linear;
+  config.teleop.controller_config.feedback.feedforward_lead_s = options.feedforward_lead_s;
   config.duration_s = motion_s + options.settle_s;
+  config.transport = options.transport;
   const VirtualRunResult result = run_virtual(op, config);
 
   TeleopRun run;

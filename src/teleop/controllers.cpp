@@ -131,8 +131,11 @@ ControlOutput FeedbackController::step(const ControlInput& in) {
   if (in.just_engaged) previous_ = in.tcp_twist;
   const Vec3 position_error = in.target.position_m - in.tcp.position_m;
   const Vec3 rotation_error = math::log_so3(in.target.rotation * in.tcp.rotation.transpose());
-  Twist wanted{in.target_twist.linear_mps + config_.position_gain_per_s * position_error,
-               in.target_twist.angular_radps + config_.rotation_gain_per_s * rotation_error};
+  const double lead_s = config_.feedforward_lead_s;
+  Twist wanted{in.target_twist.linear_mps + lead_s * in.target_linear_acceleration +
+                   config_.position_gain_per_s * position_error,
+               in.target_twist.angular_radps + lead_s * in.target_angular_acceleration +
+                   config_.rotation_gain_per_s * rotation_error};
   wanted.linear_mps = clamp_norm(wanted.linear_mps, limits_.linear_speed_mps * config_.speed_headroom);
   wanted.angular_radps = clamp_norm(wanted.angular_radps, limits_.angular_speed_radps * config_.speed_headroom);
   // The arm reaches each command within one period only if it changes by no more than a·dt.

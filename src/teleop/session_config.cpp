@@ -224,6 +224,9 @@ void read_control(const YamlReader& r, const YAML::Node& n, SessionConfig& c) {
   pos("correction_velocity", {&cc.paper.correction_velocity, &cc.joint.correction_velocity});
   pos("position_gain", {&cc.feedback.position_gain_per_s});
   pos("rotation_gain", {&cc.feedback.rotation_gain_per_s});
+  if (n["feedforward_lead"]) {
+    cc.feedback.feedforward_lead_s = r.non_negative(n["feedforward_lead"], "control.feedforward_lead");
+  }
   if (n["speed_headroom"]) {
     cc.feedback.speed_headroom = r.in_range(n["speed_headroom"], "control.speed_headroom", kSpeedHeadroomRange);
   }

@@ -93,6 +93,8 @@ void Teleoperator::track(const math::Pose& raw, const math::Twist& raw_twist, co
   const FilteredTarget& f = filter_.step(raw, raw_twist, dt);
   control.target = f.pose;
   control.target_twist = f.twist;
+  control.target_linear_acceleration = f.linear_acceleration;
+  control.target_angular_acceleration = f.angular_acceleration;
   rec.raw_target_pose = math::to_ur_pose_near(raw, robot_.tcp_pose);
   rec.raw_position_error_m = math::position_distance(raw, tcp);
   rec.raw_rotation_error_rad = math::rotation_distance(raw, tcp);

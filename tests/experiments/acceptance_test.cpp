@@ -2,12 +2,14 @@
 // UR10, CB3 timing (125 Hz control), the five motions of the paper's Table 2 and a random one.
 
 #include "urteleop/device/profiles.hpp"
+#include "urteleop/experiments/paper.hpp"
 #include "urteleop/experiments/virtual_run.hpp"
 #include "urteleop/math/lie.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace urteleop::experiments {
@@ -88,7 +90,8 @@ TEST(Acceptance, SpeedlOnlyDriftsByMillimetresGrowingWithSpeedAndSharpness) {
   double drift[6] = {};
   for (int i = 0; i < 6; ++i) {
     // The paper's stream: the raw target, no target filter.
-    const MotionRun run = run_motion(kMotions[i], teleop::ControllerKind::paper_speedl_only, hand, 2.0, ur::Transport::scripts, false);
+    const MotionRun run =
+        run_motion(kMotions[i], teleop::ControllerKind::paper_speedl_only, hand, 2.0, ur::Transport::scripts, false);
     drift[i] = run.result.summary.final_error_mm;
     EXPECT_GT(drift[i], 0.5) << kMotions[i];
     EXPECT_EQ(run.result.protective_stops, 0U);
@@ -248,6 +251,54 @@ std::string acceptance_transport_name(const ::testing::TestParamInfo<ur::Transpo
 
 INSTANTIATE_TEST_SUITE_P(Transports, AcceptanceOverTransport,
                          ::testing::Values(ur::Transport::scripts, ur::Transport::program), acceptance_transport_name);
+
+// The smoothness and accuracy targets of the feedback controller (docs/EXPERIMENTS.md, "Targets"):
+// the six compared motions with the paper experiment's realistic hand, each controller series at
+// its own rate, over both transports. Prints the figures the docs quote.
+struct TargetCase {
+  sim::ControllerSeries series;
+  ur::Transport transport;
+};
+
+class FeedbackTargets : public ::testing::TestWithParam<TargetCase> {};
+
+TEST_P(FeedbackTargets, MeetTheAccuracyAndSmoothnessTargetsOnEveryMotion) {
+  PaperOptions options;
+  options.series = GetParam().series;
+  options.transport = GetParam().transport;
+  // The tuned set (docs/EXPERIMENTS.md): per-axis limits whose norms stay inside the mapping's
+  // speed and the controller's acceleration, and the acceleration lead.
+  options.target_filter_linear = {0.14, 0.5, 6.0};
+  options.feedforward_lead_s = 0.006;
+  const double rate_hz = options.series == sim::ControllerSeries::cb3 ? 125.0 : 500.0;
+  const double acceleration_limit = teleop::FeedbackControllerConfig{}.acceleration_mps2;
+  for (const MotionSpec& motion : compared_motions()) {
+    SCOPED_TRACE(motion.name);
+    const TrackingMetrics m = run_teleop(motion, teleop::ControllerKind::feedback, rate_hz, options).metrics;
+    std::printf("%-4s %-8s %-16s final %.4f mm %.4f mrad  rms %.3f mm  peak acc %.3f m/s2  peak jerk %.1f m/s3\n",
+                options.series == sim::ControllerSeries::cb3 ? "cb3" : "e",
+                options.transport == ur::Transport::program ? "program" : "scripts", motion.name.c_str(),
+                m.final_error_mm, m.final_error_mrad, m.rms_error_mm, m.peak_acceleration_mps2, m.peak_jerk_mps3);
+    EXPECT_LT(m.final_error_mm, 0.1);
+    EXPECT_LT(m.final_error_mrad, 1.0);
+    EXPECT_LT(m.rms_error_mm, 0.5);
+    EXPECT_LE(m.peak_jerk_mps3, 30.0);
+    EXPECT_LE(m.peak_acceleration_mps2, acceleration_limit * (1 + 1e-9));
+    EXPECT_EQ(m.protective_stops, 0U);
+  }
+}
+
+std::string feedback_target_name(const ::testing::TestParamInfo<TargetCase>& info) {
+  return std::string(info.param.series == sim::ControllerSeries::cb3 ? "cb3" : "e") + "_" +
+         (info.param.transport == ur::Transport::program ? "program" : "scripts");
+}
+
+INSTANTIATE_TEST_SUITE_P(SeriesAndTransports, FeedbackTargets,
+                         ::testing::Values(TargetCase{sim::ControllerSeries::cb3, ur::Transport::program},
+                                           TargetCase{sim::ControllerSeries::e_series, ur::Transport::program},
+                                           TargetCase{sim::ControllerSeries::cb3, ur::Transport::scripts},
+                                           TargetCase{sim::ControllerSeries::e_series, ur::Transport::scripts}),
+                         feedback_target_name);
 
 }  // namespace
 }  // namespace urteleop::experiments

@@ -8,6 +8,8 @@
 #include "urteleop/kinematics/model.hpp"
 #include "urteleop/sim/model/controller_model.hpp"
 #include "urteleop/teleop/controllers.hpp"
+#include "urteleop/teleop/target_filter.hpp"
+#include "urteleop/ur/robot_client.hpp"
 
 #include <array>
 #include <cstdint>
@@ -38,6 +40,13 @@ struct PaperOptions {
   double filter_cutoff_hz{0.0};
   /// The paper's loop rate for its own experiments (Fig. 3, Table 2, Fig. 5).
   double paper_rate_hz{100.0};
+  /// How the teleoperation runs reach the arm: a script per command, or set-points to one
+  /// persistent program.
+  ur::Transport transport{ur::Transport::scripts};
+  /// The target filter's limits and the feedback controller's acceleration lead for the
+  /// teleoperation runs (docs/EXPERIMENTS.md has the set that meets issue 15's targets).
+  teleop::TargetFilterLimits target_filter_linear{teleop::TargetFilterConfig{}.linear};
+  double feedforward_lead_s{teleop::FeedbackControllerConfig{}.feedforward_lead_s};
 };
 
 // ---- Fig. 3: the wrist joint following a sine, streamed with movej and with speedj ----------

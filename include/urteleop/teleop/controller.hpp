@@ -18,8 +18,11 @@ struct ControlInput {
   double period_s{0.008};
   bool engaged{false};
   bool just_engaged{false};
-  Pose target;            // from the mapping, robot base frame
-  Twist target_twist;     // its velocity (feedforward)
+  Pose target;         // from the mapping, robot base frame
+  Twist target_twist;  // its velocity (feedforward)
+  /// Its acceleration: the target filter's (zero when the filter is off).
+  math::Vec3 target_linear_acceleration{math::Vec3::Zero()};
+  math::Vec3 target_angular_acceleration{math::Vec3::Zero()};
   math::JointVector q{};  // latest actual joint positions
   Pose tcp;               // latest actual TCP pose
   Twist tcp_twist;        // latest actual TCP velocity

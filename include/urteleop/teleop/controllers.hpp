@@ -123,6 +123,10 @@ struct FeedbackControllerConfig {
   double angular_acceleration_radps2{6.0};
   /// speedl `t`, in control periods. About two: a lost stream stops the arm within two cycles.
   double speed_time_periods{2.0};
+  /// The feedforward leads the target by this long along the target's acceleration: the arm
+  /// trails its commanded motion by its servo lag plus the cycle a command waits (docs/TELEOP.md).
+  /// 0: velocity feedforward only.
+  double feedforward_lead_s{0.0};
   double position_gain_per_s{6.0};
   double rotation_gain_per_s{6.0};
   /// Speed caps on the commanded twist: the mapping's limits times this factor, in (0, 1]. No
