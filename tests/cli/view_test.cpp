@@ -143,7 +143,8 @@ TEST(ViewCli, TheDemoViewShowsTheContactShapesAndTheWrench) {
   ASSERT_TRUE(ws.ok());
   const auto hello = ws.message();
   ASSERT_TRUE(hello && hello->is_object());
-  EXPECT_DOUBLE_EQ((*hello)["limits"]["linear_jerk_mps3"].get<double>(), 10.0);
+  // The default target filter's jerk limit per axis (docs/CONFIG.md, mapping.smoothing.jerk).
+  EXPECT_DOUBLE_EQ((*hello)["limits"]["linear_jerk_mps3"].get<double>(), 6.0);
   const nlohmann::json& contacts = (*hello)["contacts"];
   ASSERT_EQ(contacts.size(), 2U) << hello->dump();
   EXPECT_EQ(contacts[0]["kind"], "plane");

@@ -273,6 +273,7 @@ TEST_F(TeleoperatorFixture, StopSendsStoplAndNothingAfter) {
 }
 
 TEST_F(TeleoperatorFixture, RecordCarriesErrorsAndTiming) {
+  config.target_filter.enabled = false;  // the error against the hand itself, not a filtered lag
   Teleoperator teleop(link, ur10(), config);
   run(teleop, 20);
   const CycleResult r = run(teleop, 1);

@@ -126,7 +126,7 @@ struct FeedbackControllerConfig {
   /// The feedforward leads the target by this long along the target's acceleration: the arm
   /// trails its commanded motion by its servo lag plus the cycle a command waits (docs/TELEOP.md).
   /// 0: velocity feedforward only.
-  double feedforward_lead_s{0.0};
+  double feedforward_lead_s{0.006};
   double position_gain_per_s{6.0};
   double rotation_gain_per_s{6.0};
   /// Speed caps on the commanded twist: the mapping's limits times this factor, in (0, 1]. No

@@ -22,7 +22,7 @@ struct TargetFilterLimits {
 
 struct TargetFilterConfig {
   bool enabled{true};
-  TargetFilterLimits linear{0.25, 0.85, 10.0};
+  TargetFilterLimits linear{0.14, 0.5, 6.0};  // vector norm ≤ 0.243 m/s, 0.87 m/s², 10.4 m/s³
   TargetFilterLimits angular{1.0, 3.4, 35.0};
   /// Time constant of the last approach (s): within speed·time_constant of the target the
   /// wanted velocity is proportional to the error.
