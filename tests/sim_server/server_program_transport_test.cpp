@@ -150,7 +150,12 @@ TEST_P(ProgramTransport, UploadsOnceAndStreamsSpeedlSpeedjServojAndStop) {
   ASSERT_TRUE(streamer.stream(ur::Command::servoj(target, server.cycle_period_s(), 0.1, 300), 400));
   ASSERT_TRUE(streamer.next_state());
   EXPECT_NEAR(streamer.state.q[5], target[5], 0.01);
-  EXPECT_EQ(status_of(streamer.state), ur::ProgramStatus::streaming);
+  // Still executing set-points. The package after the last send may show the cycle that had no
+  // fresh one yet (extrapolating): a 500 Hz stream from a test thread under a sanitizer on a loaded
+  // machine is late by a cycle now and then (seen in a clean-clone ASan run).
+  const ur::ProgramStatus after_servoj = status_of(streamer.state);
+  EXPECT_TRUE(after_servoj == ur::ProgramStatus::streaming || after_servoj == ur::ProgramStatus::extrapolating)
+      << ur::to_string(after_servoj);
 
   // One program, compiled once: nothing else reached the script port.
   const auto scripts = server.received_scripts();
