@@ -41,9 +41,9 @@ device::ForceFeedbackConfig sources_for(const std::string& feedback, device::For
 }  // namespace
 
 const std::vector<std::string>& force_feedback_choices() {
-  static const std::vector<std::string> choices{"off",      "workspace", "clamp", "joint_limits",
-                                                "tracking", "contact",   "all"};
-  return choices;
+  static const std::vector<std::string> kChoices{"off",      "workspace", "clamp", "joint_limits",
+                                                 "tracking", "contact",   "all"};
+  return kChoices;
 }
 
 ForceRunResult run_force(const ForceRunConfig& config) {

@@ -36,7 +36,7 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
-using tcp = asio::ip::tcp;
+using Tcp = asio::ip::tcp;
 
 namespace {
 
@@ -85,7 +85,7 @@ struct ViewServer::Impl : std::enable_shared_from_this<ViewServer::Impl> {
   ServerConfig config;
   FrameSource source;
   asio::io_context io{1};
-  tcp::acceptor acceptor{io};
+  Tcp::acceptor acceptor{io};
   asio::steady_timer tick{io};
   std::thread thread;
   std::atomic<bool> started{false};
@@ -107,7 +107,7 @@ struct ViewServer::Impl : std::enable_shared_from_this<ViewServer::Impl> {
     beast::error_code ec;
     const asio::ip::address address = asio::ip::make_address(config.host, ec);
     if (ec) throw std::runtime_error("view: '" + config.host + "' is not an IP address");
-    const tcp::endpoint endpoint(address, config.port);
+    const Tcp::endpoint endpoint(address, config.port);
     const std::string where = config.host + ":" + std::to_string(config.port);
     acceptor.open(endpoint.protocol(), ec);
     if (!ec) acceptor.set_option(asio::socket_base::reuse_address(true), ec);
@@ -135,7 +135,7 @@ struct ViewServer::Impl : std::enable_shared_from_this<ViewServer::Impl> {
 // dropped for this client (the next one carries the newer state anyway).
 class ViewServer::Impl::WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(std::shared_ptr<Impl> server, tcp::socket socket) : server_(std::move(server)), ws_(std::move(socket)) {}
+  WsSession(std::shared_ptr<Impl> server, Tcp::socket socket) : server_(std::move(server)), ws_(std::move(socket)) {}
 
   void start(http::request<http::string_body> request) {
     request_ = std::move(request);  // must outlive the asynchronous accept
@@ -159,7 +159,7 @@ class ViewServer::Impl::WsSession : public std::enable_shared_from_this<WsSessio
       server_->clients_now.fetch_sub(1);
     }
     beast::error_code ec;
-    beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
+    beast::get_lowest_layer(ws_).socket().shutdown(Tcp::socket::shutdown_both, ec);
     beast::get_lowest_layer(ws_).socket().close(ec);
   }
 
@@ -223,7 +223,7 @@ class ViewServer::Impl::WsSession : public std::enable_shared_from_this<WsSessio
 // One HTTP connection: files, /report, /frame, and the upgrade to a WebSocket on /ws.
 class ViewServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(std::shared_ptr<Impl> server, tcp::socket socket)
+  HttpSession(std::shared_ptr<Impl> server, Tcp::socket socket)
       : server_(std::move(server)), stream_(std::move(socket)) {}
 
   void start() { read(); }
@@ -373,7 +373,7 @@ class ViewServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSe
  public:
   void close() {
     beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    stream_.socket().shutdown(Tcp::socket::shutdown_send, ec);
   }
   void abort() {
     beast::error_code ec;
@@ -388,7 +388,7 @@ class ViewServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSe
 };
 
 void ViewServer::Impl::accept() {
-  acceptor.async_accept(asio::make_strand(io), [self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
+  acceptor.async_accept(asio::make_strand(io), [self = shared_from_this()](beast::error_code ec, Tcp::socket socket) {
     if (ec == asio::error::operation_aborted || self->stopped.load() || !self->acceptor.is_open()) return;
     if (ec) {  // one connection failed (reset before it was accepted, out of descriptors): keep listening
       self->accept();
