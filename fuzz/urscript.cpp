@@ -44,6 +44,7 @@ class FuzzHost final : public sim::ScriptHost {
   sim::UrPoseVector actual_tcp_pose() const override { return math::to_ur_pose(kinematics_.forward(q_)); }
   sim::UrPoseVector target_tcp_pose() const override { return actual_tcp_pose(); }
   std::array<double, 6> actual_tcp_speed() const override { return {}; }
+  std::array<double, 6> tcp_force() const override { return {}; }
   const kinematics::Kinematics& kinematics() const override { return kinematics_; }
   double cycle_period_s() const override { return 0.008; }
   void text_message(std::string_view text) override { sink_ += text.size(); }

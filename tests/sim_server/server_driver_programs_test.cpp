@@ -519,7 +519,11 @@ TEST_P(DriverPrograms, UrRtdeStyleRegistersDriveMoveJSpeedLServoJAndStopScript) 
   EXPECT_NE(data->values[4].as_uint32(), kRuntimePlaying);
   EXPECT_TRUE(wait_until([&] { return primary.said("rtde_control: stopped by the client"); }));
 
-  // stopScript the other way: the program again (on 30002), ended by the dashboard's stop.
+  // stopScript the other way: the program again (on 30002), ended by the dashboard's stop. The
+  // dashboard is connected first, so that the stop follows the last register write at once (a
+  // sanitized test thread that paused here let the program's watchdog end it before the stop).
+  Connection dashboard{server.port(ServerPort::dashboard)};
+  ASSERT_TRUE(dashboard.read_line());  // the greeting
   Connection secondary{server.port(ServerPort::secondary)};
   ASSERT_TRUE(secondary.send(kRtdeControl));
   bool playing = false;
@@ -528,8 +532,6 @@ TEST_P(DriverPrograms, UrRtdeStyleRegistersDriveMoveJSpeedLServoJAndStopScript) 
     playing = data->values[4].as_uint32() == kRuntimePlaying;
   }
   ASSERT_TRUE(playing);
-  Connection dashboard{server.port(ServerPort::dashboard)};
-  ASSERT_TRUE(dashboard.read_line());  // the greeting
   ASSERT_TRUE(dashboard.send("stop\n"));
   const auto answer = dashboard.read_line();
   ASSERT_TRUE(answer);
