@@ -42,6 +42,23 @@ std::int64_t next_deadline_ns(std::int64_t deadline_ns, std::int64_t end_ns, std
   return deadline_ns + periods * period_ns;
 }
 
+NextCycle next_catch_up_cycle(std::int64_t deadline_ns, std::int64_t start_ns, std::int64_t end_ns,
+                              std::int64_t period_ns, std::int64_t spacing_ns, std::uint64_t max_catch_up) noexcept {
+  NextCycle next;
+  next.deadline_ns = deadline_ns + period_ns;
+  next.overran = end_ns > next.deadline_ns;
+  if (end_ns >= next.deadline_ns) {
+    // Deadlines due by now, the next one included: the oldest beyond the bound are dropped.
+    const auto due = static_cast<std::uint64_t>((end_ns - next.deadline_ns) / period_ns) + 1;
+    if (due > max_catch_up) {
+      next.skipped = due - max_catch_up;
+      next.deadline_ns += static_cast<std::int64_t>(next.skipped) * period_ns;
+    }
+  }
+  next.wake_ns = std::max(next.deadline_ns, start_ns + spacing_ns);
+  return next;
+}
+
 CyclicThread::CyclicThread(CyclicThreadConfig config) : config_(std::move(config)) {}
 
 CyclicThread::~CyclicThread() { stop(); }
@@ -50,6 +67,11 @@ void CyclicThread::start_erased(std::function<CycleControl(const CycleInfo&)> cy
   if (config_.period_ns <= 0) {
     throw std::invalid_argument("CyclicThread '" + config_.name + "': period_ns must be positive, got " +
                                 std::to_string(config_.period_ns));
+  }
+  if (config_.catch_up_spacing_ns < 0 || config_.catch_up_spacing_ns >= config_.period_ns) {
+    throw std::invalid_argument("CyclicThread '" + config_.name + "': catch_up_spacing_ns must be 0.." +
+                                std::to_string(config_.period_ns - 1) + ", got " +
+                                std::to_string(config_.catch_up_spacing_ns));
   }
   if (thread_.joinable()) {
     throw std::invalid_argument("CyclicThread '" + config_.name + "': already started");
@@ -133,15 +155,18 @@ void CyclicThread::loop() noexcept {
     return;
   }
   const std::int64_t period = config_.period_ns;
+  const std::int64_t spacing = config_.catch_up_spacing_ns;
   std::int64_t deadline = steady_now_ns() + period;
+  std::int64_t wake = deadline;  // later than the deadline only while catching up
+  bool behind = false;           // the next cycle was due before the last one ended
   std::uint64_t missed = 0;
   std::uint64_t index = 0;
   while (!stop_requested_.load(std::memory_order_acquire)) {
     // A long period is slept in slices, so that stop() never waits a whole period; the last
-    // slice ends on the deadline itself, so the wake-up is as precise as one sleep.
-    for (std::int64_t now = steady_now_ns(); now < deadline && !stop_requested_.load(std::memory_order_acquire);
+    // slice ends on the wake-up time itself, so the wake-up is as precise as one sleep.
+    for (std::int64_t now = steady_now_ns(); now < wake && !stop_requested_.load(std::memory_order_acquire);
          now = steady_now_ns()) {
-      const timespec wake_at = to_timespec(std::min(deadline, now + kStopSliceNs));
+      const timespec wake_at = to_timespec(std::min(wake, now + kStopSliceNs));
       while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake_at, nullptr) == EINTR) {}
     }
     if (stop_requested_.load(std::memory_order_acquire)) break;
@@ -156,7 +181,18 @@ void CyclicThread::loop() noexcept {
     // The last cycle has no next deadline to miss: counting one here would report a miss that
     // no cycle's CycleInfo shows (seen when a loaded machine made the last cycle end late).
     if (control == CycleControl::stop) break;
+    if (spacing > 0) {
+      const NextCycle next = next_catch_up_cycle(deadline, start, end, period, spacing, config_.max_catch_up);
+      if (next.overran && !behind) overruns_.fetch_add(1, std::memory_order_relaxed);
+      behind = next.deadline_ns < end;
+      missed = next.skipped;
+      missed_.fetch_add(missed, std::memory_order_relaxed);
+      deadline = next.deadline_ns;
+      wake = next.wake_ns;
+      continue;
+    }
     deadline = next_deadline_ns(deadline, end, period, missed);
+    wake = deadline;
     if (missed > 0) {
       overruns_.fetch_add(1, std::memory_order_relaxed);
       missed_.fetch_add(missed, std::memory_order_relaxed);

@@ -107,9 +107,16 @@ RealtimeSessionResult run_realtime(device::InputDevice& device, ur::RobotLink& l
     input.status = device.read(input.sample, read_ns);
     // The program takes the set-point at its next cycle: the device's next sample, when it is
     // due within the wait, is worth waiting for (bounded; a late one leaves the sample we have).
-    if (sample_wait_ns > 0 && device_period_ns > 0 && input.status == device::ReadStatus::fresh &&
-        input.sample.produced_ns + device_period_ns <= info.now_ns + sample_wait_ns) {
-      (void)device.wait_for_sample_after(input.sample.sequence, info.now_ns + sample_wait_ns);
+    // The wait ends a fixed time after the state package was due, not after it came: a late
+    // package (the controller made up a stall, or the trip was slow) leaves less of the cycle to
+    // answer in, and one later than the wait gets no wait at all.
+    std::int64_t wait_until_ns = info.now_ns;
+    if (sample_wait_ns > 0 && device_period_ns > 0 && input.status == device::ReadStatus::fresh) {
+      ur::RobotState prompting;
+      if (timed_link.latest(prompting)) wait_until_ns = echo.due_ns(prompting) + sample_wait_ns;
+    }
+    if (wait_until_ns > info.now_ns && input.sample.produced_ns + device_period_ns <= wait_until_ns) {
+      (void)device.wait_for_sample_after(input.sample.sequence, wait_until_ns);
       read_ns = runtime::steady_now_ns();
       input.status = device.read(input.sample, read_ns);  // the same one, judged now, when none came
     }

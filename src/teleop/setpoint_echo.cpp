@@ -24,16 +24,29 @@ void SetpointEcho::cycle(const CycleTimes& t) noexcept {
   sample_at_state_.record_ns(t.state_received_ns - t.sample_ns);  // negative (a newer sample) counts 0
 }
 
+namespace {
+// A controller clock outside 0..1e9 s (about 31 years of uptime) is not one: no lateness then,
+// and none of the differences below can overflow.
+bool plausible_clock(const ur::RobotState& state) noexcept {
+  return state.controller_time_s >= 0.0 && state.controller_time_s <= kMaxControllerTime_s;
+}
+std::int64_t controller_ns(const ur::RobotState& state) noexcept {
+  return static_cast<std::int64_t>(std::llround(state.controller_time_s * 1e9));
+}
+}  // namespace
+
+std::int64_t SetpointEcho::due_ns(const ur::RobotState& state) const noexcept {
+  if (least_offset_ns_ == INT64_MAX || !plausible_clock(state)) return state.receive_time_ns;
+  return std::min(state.receive_time_ns, controller_ns(state) + least_offset_ns_);
+}
+
 void SetpointEcho::state(const ur::RobotState& state) noexcept {
   if (state.sequence <= last_state_) return;
   last_state_ = state.sequence;
   // Both clocks tick at the same rate: arrival minus controller time is the trip plus a constant,
   // so above its least it is how late this package came (the sender's wake-up, queueing, wire).
-  // A controller clock outside 0..1e9 s (about 31 years of uptime) is not one: no lateness then,
-  // and none of the differences below can overflow.
-  if (state.controller_time_s >= 0.0 && state.controller_time_s <= kMaxControllerTime_s) {
-    const auto offset_ns =
-        state.receive_time_ns - static_cast<std::int64_t>(std::llround(state.controller_time_s * 1e9));
+  if (plausible_clock(state)) {
+    const auto offset_ns = state.receive_time_ns - controller_ns(state);
     // The first package, or a jump of more than a second (a different clock: a restarted
     // controller): start afresh.
     if (least_offset_ns_ == INT64_MAX || offset_ns > least_offset_ns_ + kClockJumpNs) least_offset_ns_ = offset_ns;

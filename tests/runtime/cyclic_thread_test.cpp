@@ -60,6 +60,86 @@ TEST(NextDeadline, OverrunSkipsToTheNextBoundaryAfterTheEnd) {
   EXPECT_EQ(missed, 3U);
 }
 
+TEST(NextCatchUpCycle, OnTimeCycleTakesTheNextPeriod) {
+  const NextCycle next = next_catch_up_cycle(1000, 1010, 1500, 1000, 500, 25);
+  EXPECT_EQ(next.deadline_ns, 2000);
+  EXPECT_EQ(next.wake_ns, 2000);
+  EXPECT_EQ(next.skipped, 0U);
+  EXPECT_FALSE(next.overran);
+}
+
+TEST(NextCatchUpCycle, PassedDeadlinesRunLateSpacedOutNotBackToBack) {
+  // Started 3.2 periods late: the deadline 2000 is run, half a period after this cycle's start.
+  NextCycle next = next_catch_up_cycle(1000, 4200, 4300, 1000, 500, 25);
+  EXPECT_TRUE(next.overran);
+  EXPECT_EQ(next.deadline_ns, 2000);
+  EXPECT_EQ(next.wake_ns, 4700);
+  EXPECT_EQ(next.skipped, 0U);
+  // Each late one half a period after the one before, until the schedule is back on its grid.
+  std::int64_t deadline = next.deadline_ns;
+  std::int64_t start = next.wake_ns;
+  std::vector<std::int64_t> wakes;
+  for (int i = 0; i < 6; ++i) {
+    next = next_catch_up_cycle(deadline, start, start + 50, 1000, 500, 25);
+    wakes.push_back(next.wake_ns);
+    deadline = next.deadline_ns;
+    start = next.wake_ns;
+  }
+  EXPECT_EQ(wakes, (std::vector<std::int64_t>{5200, 5700, 6200, 6700, 7200, 8000}));
+  EXPECT_EQ(deadline, 8000);  // back on the grid: the next one wakes at its deadline
+}
+
+TEST(NextCatchUpCycle, BeyondTheBoundTheOldestDeadlinesAreSkipped) {
+  // Ten deadlines passed (2000..11000) with room for 3: 2000..8000 dropped, 9000..11000 run.
+  const NextCycle next = next_catch_up_cycle(1000, 11400, 11500, 1000, 500, 3);
+  EXPECT_TRUE(next.overran);
+  EXPECT_EQ(next.skipped, 7U);
+  EXPECT_EQ(next.deadline_ns, 9000);
+  EXPECT_EQ(next.wake_ns, 11900);
+  // Without room, the next boundary after the end, as the skipping schedule does.
+  const NextCycle none = next_catch_up_cycle(1000, 11400, 11500, 1000, 500, 0);
+  EXPECT_EQ(none.deadline_ns, 12000);
+  std::uint64_t missed = 0;
+  EXPECT_EQ(next_deadline_ns(1000, 11500, 1000, missed), 12000);
+  EXPECT_EQ(none.skipped, missed);
+}
+
+TEST(CyclicThread, CatchUpRunsEveryDeadlineOfAnOverrunSpacedOut) {
+  constexpr std::int64_t kPeriod = 2'000'000;
+  constexpr std::int64_t kSpacing = 1'000'000;
+  constexpr std::size_t kCycles = 12;
+  std::vector<CycleInfo> infos(kCycles);
+  CyclicThreadConfig config{"test-catch-up", kPeriod, 0, -1};
+  config.catch_up_spacing_ns = kSpacing;
+  config.max_catch_up = 1000;  // 2 s: no machine stalls this test long enough to skip one
+  CyclicThread thread(config);
+  thread.start([&](const CycleInfo& info) noexcept {
+    infos[info.index] = info;
+    // Cycle 2 stalls for 3.5 periods (a host that stops the thread).
+    if (info.index == 2) std::this_thread::sleep_for(std::chrono::nanoseconds(kPeriod * 7 / 2));
+    return info.index + 1 == kCycles ? CycleControl::stop : CycleControl::keep_running;
+  });
+  ASSERT_TRUE(eventually([&] { return !thread.running(); }));
+  thread.stop();
+  // No deadline is dropped, none started early, and no two cycles ran closer than the spacing
+  // (the machine may make them later, never earlier).
+  for (std::size_t i = 1; i < kCycles; ++i) {
+    EXPECT_EQ(infos[i].deadline_ns - infos[i - 1].deadline_ns, kPeriod) << "cycle " << i;
+    EXPECT_EQ(infos[i].missed_before, 0U);
+    EXPECT_GE(infos[i].now_ns, infos[i].deadline_ns);
+    EXPECT_GE(infos[i].now_ns - infos[i - 1].now_ns, kSpacing) << "cycle " << i;
+  }
+  EXPECT_GE(thread.overruns(), 1U);
+  EXPECT_EQ(thread.missed_deadlines(), 0U);
+}
+
+TEST(CyclicThread, RefusesACatchUpSpacingOfAPeriodOrMore) {
+  CyclicThreadConfig config{"test-spacing", 1'000'000, 0, -1};
+  config.catch_up_spacing_ns = 1'000'000;
+  CyclicThread thread(config);
+  EXPECT_THROW(thread.start([](const CycleInfo&) noexcept { return CycleControl::stop; }), std::invalid_argument);
+}
+
 TEST(CyclicThread, RunsCyclesUntilTheCycleAsksToStop) {
   constexpr std::int64_t kPeriod = 1'000'000;
   constexpr std::size_t kCycles = 25;

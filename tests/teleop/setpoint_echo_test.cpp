@@ -47,6 +47,21 @@ TEST(SetpointEcho, TheBreakdownAddsUpToDeviceToRobot) {
   EXPECT_NEAR(f.setpoint_age.max_s + f.sample_age.max_s + f.read_to_send.max_s, f.device_to_robot.max_s, 1e-9);
 }
 
+TEST(SetpointEcho, AStatePackageIsDueByTheLeastTripSeen) {
+  SetpointEcho echo;
+  const std::int64_t t0 = 5'000 * kEchoMs;
+  // Nothing seen yet: due when it came.
+  EXPECT_EQ(echo.due_ns(echo_state(1, 0, 0.000, t0)), t0);
+  echo.state(echo_state(1, 0, 0.000, t0));
+  // 1.5 ms late (a controller making up a stall): due 1.5 ms before it came.
+  EXPECT_EQ(echo.due_ns(echo_state(2, 0, 0.002, t0 + 3'500'000)), t0 + 2 * kEchoMs);
+  // Quicker than any before: due when it came, never later.
+  EXPECT_EQ(echo.due_ns(echo_state(2, 0, 0.002, t0 + 1'900'000)), t0 + 1'900'000);
+  // A clock that is not one: when it came.
+  EXPECT_EQ(echo.due_ns(echo_state(2, 0, -1.0, t0 + 3'500'000)), t0 + 3'500'000);
+  EXPECT_EQ(echo.due_ns(echo_state(2, 0, std::nan(""), t0 + 3'500'000)), t0 + 3'500'000);
+}
+
 TEST(SetpointEcho, LatenessIsArrivalBehindTheControllersClockAboveTheLeast) {
   SetpointEcho echo;
   const std::int64_t t0 = 5'000 * kEchoMs;

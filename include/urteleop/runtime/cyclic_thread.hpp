@@ -2,8 +2,10 @@
 // A thread that runs a cycle function at a fixed period, sleeping to absolute deadlines on
 // CLOCK_MONOTONIC (so the period never drifts, unlike a relative sleep), optionally under
 // SCHED_FIFO, and measuring itself: wake-up latency, cycle time, overruns and missed deadlines.
-// A cycle that ends after the next deadline does not cause a burst of catch-up cycles: the
-// schedule skips to the next period boundary and the skipped deadlines are counted.
+// A cycle that ends after the next deadline does not cause a burst of catch-up cycles: by
+// default the schedule skips to the next period boundary and the skipped deadlines are counted;
+// with a catch-up spacing the passed deadlines are run late instead, spaced out, never back to
+// back (CyclicThreadConfig::catch_up_spacing_ns).
 //
 // The same cycle function also runs in virtual time through run_virtual_cycles (deterministic
 // experiments and tests), with the same CycleInfo.
@@ -50,6 +52,14 @@ struct CyclicThreadConfig {
   /// counts as missed. Must not throw; it is called with deadlines at most 50 ms ahead.
   std::function<bool(std::int64_t deadline_ns)> wake_on{};
   std::int64_t event_slack_ns{0};
+  /// 0: an overrun skips the deadlines it passed (CycleInfo::missed_before counts them). Above 0
+  /// (and below the period): the passed deadlines are run late, one cycle each, each at least
+  /// this long after the start of the one before, until the schedule is back on its period; at
+  /// most `max_catch_up` of them, the older ones beyond that are skipped and counted. For a loop
+  /// whose every period must happen (a simulated controller's clock) and whose cycles someone
+  /// answers in between. Not used with wake_on.
+  std::int64_t catch_up_spacing_ns{0};
+  std::uint64_t max_catch_up{0};
 };
 
 /// The scheduling the thread actually got.
@@ -64,7 +74,8 @@ const char* to_string(Scheduling s) noexcept;
 /// Counters and distributions, copied out for reporting.
 struct CyclicThreadReport {
   std::uint64_t cycles{0};
-  std::uint64_t overruns{0};          // cycles that ended after the following deadline
+  std::uint64_t overruns{0};          // cycles that ended after the following deadline (with a
+                                      // catch-up spacing: once for each backlog)
   std::uint64_t missed_deadlines{0};  // deadlines skipped because of overruns
   Scheduling scheduling{Scheduling::not_started};
   int scheduling_error{0};  // errno of a refused request (EPERM, EINVAL), else 0
@@ -131,6 +142,17 @@ class CyclicThread {
 /// receives the number of skipped deadlines. Shared by the real and the virtual loop.
 std::int64_t next_deadline_ns(std::int64_t deadline_ns, std::int64_t end_ns, std::int64_t period_ns,
                               std::uint64_t& missed) noexcept;
+
+/// The cycle after one with deadline `deadline_ns` that started at `start_ns` and ended at
+/// `end_ns`, when passed deadlines are run late (CyclicThreadConfig::catch_up_spacing_ns).
+struct NextCycle {
+  std::int64_t deadline_ns{0};  // its place on the period grid
+  std::int64_t wake_ns{0};      // when it runs: its deadline, or later while catching up
+  std::uint64_t skipped{0};     // deadlines beyond max_catch_up, dropped
+  bool overran{false};          // the cycle ended after the following deadline
+};
+NextCycle next_catch_up_cycle(std::int64_t deadline_ns, std::int64_t start_ns, std::int64_t end_ns,
+                              std::int64_t period_ns, std::int64_t spacing_ns, std::uint64_t max_catch_up) noexcept;
 
 /// Runs `cycle` `cycles` times in virtual time: before each cycle the clock is set to the
 /// deadline. The cycle may advance the clock itself (to model its own duration); an overrun then

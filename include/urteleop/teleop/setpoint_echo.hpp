@@ -43,6 +43,9 @@ class SetpointEcho {
   void cycle(const CycleTimes& t) noexcept;
   /// A state package the cycle read (each one once; older or repeated ones are ignored).
   void state(const ur::RobotState& state) noexcept;
+  /// When `state` would have arrived had it not been late: its controller time on this clock by
+  /// the least trip seen so far; its arrival when no trip is known yet (or its clock is not one).
+  std::int64_t due_ns(const ur::RobotState& state) const noexcept;
   SetpointEchoFigures figures() const noexcept;
 
  private:

@@ -48,9 +48,21 @@ constexpr std::size_t kInboxQueue = 1024;
 // Requests taken from the inbox per cycle: a flood of scripts is spread over cycles instead of
 // making one cycle overrun.
 constexpr int kInboxPerCycle = 32;
-// Deadlines missed in one go that are made up by extra controller steps (virtual time keeps up
-// with the steady clock); beyond that virtual time falls behind.
+// When the host stalls the cycle thread (a shared machine or VM; a real controller's real-time
+// kernel does not), the controller steps it missed are made up, so that virtual time keeps up
+// with the steady clock: at most this many (beyond that virtual time falls behind), ...
 constexpr std::uint64_t kMaxCatchUpSteps = 25;
+// ... each half a cycle after the one before, not back to back: a client is left half a cycle to
+// answer each state package, where a burst would give it none, and a backlog of n steps is made
+// up in n cycles. Assumed: no real controller has a backlog to make up.
+constexpr double kCatchUpSpacingCycles = 0.5;
+
+runtime::CyclicThreadConfig cycle_thread_config(double cycle_s, int fifo_priority) {
+  runtime::CyclicThreadConfig c{"sim-cycle", runtime::s_to_ns(cycle_s), fifo_priority, -1};
+  c.catch_up_spacing_ns = runtime::s_to_ns(cycle_s * kCatchUpSpacingCycles);
+  c.max_catch_up = kMaxCatchUpSteps;
+  return c;
+}
 // ROBOT_STATE on primary/secondary at 10 Hz.
 constexpr double kRobotStatePeriod_s = 0.1;
 // The received-script log (SimServer::received_scripts) keeps the newest scripts up to both
@@ -107,8 +119,7 @@ struct SimServer::Impl final : detail::ServerCore {
         controller_{config_.controller, SimControllerOptions{ScriptLimits{}, 0, 0}},
         faults_{config_.faults, timing_.cycle_s},
         compiler_{ScriptLimits{}, [this](detail::CompiledScript&& done) { from_compiler(std::move(done)); }},
-        cycle_thread_{
-            runtime::CyclicThreadConfig{"sim-cycle", runtime::s_to_ns(timing_.cycle_s), config_.fifo_priority, -1}} {
+        cycle_thread_{cycle_thread_config(timing_.cycle_s, config_.fifo_priority)} {
     robot_state_every_ =
         std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(kRobotStatePeriod_s / timing_.cycle_s)));
     controller_.model().set_sockets(&script_sockets_);
@@ -501,10 +512,11 @@ struct SimServer::Impl final : detail::ServerCore {
   }
 
   // ---- Cycle thread ---------------------------------------------------------------------------
-  runtime::CycleControl on_cycle(const runtime::CycleInfo& info) noexcept {
+  runtime::CycleControl on_cycle(const runtime::CycleInfo& /*info*/) noexcept {
     const std::int64_t cpu_before = thread_cpu_ns();
-    const std::uint64_t steps = 1 + std::min(info.missed_before, kMaxCatchUpSteps);
-    for (std::uint64_t i = 0; i < steps; ++i) step_once();
+    // One step per cycle, late ones included (the thread spaces them out); steps beyond
+    // kMaxCatchUpSteps were dropped (info.missed_before) and virtual time falls behind by them.
+    step_once();
     const std::int64_t cpu = thread_cpu_ns() - cpu_before;
     if (cpu > longest_cycle_cpu_ns_.load(std::memory_order_relaxed)) {
       longest_cycle_cpu_ns_.store(cpu, std::memory_order_relaxed);
