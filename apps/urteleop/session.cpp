@@ -363,6 +363,10 @@ nlohmann::json summary_json(const SessionReport& report) {
   if (report.result.synchronised) {
     j["program_cycles"] = p.robot_cycles;
     j["robot_cycles_without_setpoint"] = p.robot_cycles_without_setpoint;
+    const teleop::MissedSetpointCauses& c = p.without_setpoint_causes;
+    j["without_setpoint_causes"] = {{"state_late", c.state_late},
+                                    {"answer_not_taken", c.answer_not_taken},
+                                    {"answer_late", c.answer_late}};
     j["setpoint_age_us"] = timing(p.setpoint_age);
     j["device_to_robot_latency_us"] = timing(p.device_to_robot);
     j["device_to_robot_breakdown_us"] = {{"state_to_cycle", timing(p.state_to_cycle)},
@@ -374,6 +378,7 @@ nlohmann::json summary_json(const SessionReport& report) {
   } else {
     j["program_cycles"] = nullptr;
     j["robot_cycles_without_setpoint"] = nullptr;
+    j["without_setpoint_causes"] = nullptr;
     j["setpoint_age_us"] = nullptr;
     j["device_to_robot_latency_us"] = nullptr;
     j["device_to_robot_breakdown_us"] = nullptr;
@@ -428,6 +433,18 @@ std::string table(const std::vector<const SessionReport*>& reports) {
     return r.result.synchronised
                ? std::to_string(p.robot_cycles_without_setpoint) + " of " + std::to_string(p.robot_cycles)
                : std::string("-");
+  });
+  row("  of those: late state", [](const SessionReport& r) {
+    return r.result.synchronised ? std::to_string(r.result.program.without_setpoint_causes.state_late)
+                                 : std::string("-");
+  });
+  row("  answered in time", [](const SessionReport& r) {
+    return r.result.synchronised ? std::to_string(r.result.program.without_setpoint_causes.answer_not_taken)
+                                 : std::string("-");
+  });
+  row("  answered late (client)", [](const SessionReport& r) {
+    return r.result.synchronised ? std::to_string(r.result.program.without_setpoint_causes.answer_late)
+                                 : std::string("-");
   });
   row("period jitter p50/p99", [&](const SessionReport& r) {
     return fixed(sum(r).period_jitter.p50_s * 1e6, 0) + " / " + fixed(sum(r).period_jitter.p99_s * 1e6, 0) + " us";

@@ -264,6 +264,7 @@ struct RobotClient::Impl {
   RobotState state{};
   // The newest controller time published on this connection; NaN until the first packet.
   double newest_controller_time_s{std::numeric_limits<double>::quiet_NaN()};
+  double previous_controller_time_s{0};  // of the last package published (RobotState::previous_*)
   StreamFramer script_framer{StreamFramer::Protocol::primary};  // robot messages on the script port
   // RTDE session (I/O thread).
   enum class RtdePhase : std::uint8_t { version, setup, setup_inputs, start, streaming };
@@ -395,6 +396,7 @@ struct RobotClient::Impl {
     backoff_s = config.reconnect_initial_s;
     connected_ns = runtime::steady_now_ns();
     last_packet_ns = 0;
+    previous_controller_time_s = 0;
     newest_controller_time_s = std::numeric_limits<double>::quiet_NaN();  // a restarted controller's clock restarts
     has_state.store(false, std::memory_order_release);
     connects.fetch_add(1, std::memory_order_relaxed);
@@ -679,6 +681,9 @@ struct RobotClient::Impl {
       return;
     }
     newest_controller_time_s = state.controller_time_s;
+    state.previous_receive_time_ns = last_packet_ns;
+    state.previous_controller_time_s = previous_controller_time_s;
+    previous_controller_time_s = state.controller_time_s;
     state.receive_time_ns = received_ns;
     state.sequence = packets.load(std::memory_order_relaxed) + 1;
     box.publish(state);

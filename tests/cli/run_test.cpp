@@ -272,6 +272,12 @@ TEST(DemoCli, TheProgramTransportIsTheDefaultAndItsEchoFiguresAreInTheJson) {
   EXPECT_EQ(j["transport"], "program");
   EXPECT_GT(j["robot_cycles"].get<std::uint64_t>(), 100U);  // 2 s of a 125 Hz controller
   EXPECT_TRUE(j["robot_cycles_without_setpoint"].is_number());
+  // The same cycles by cause: they add up.
+  const nlohmann::json& causes = j["without_setpoint_causes"];
+  ASSERT_TRUE(causes.is_object());
+  EXPECT_EQ(causes["state_late"].get<std::uint64_t>() + causes["answer_not_taken"].get<std::uint64_t>() +
+                causes["answer_late"].get<std::uint64_t>(),
+            j["robot_cycles_without_setpoint"].get<std::uint64_t>());
   EXPECT_TRUE(j["program_cycles"].is_number());
   for (const char* key : {"setpoint_age_us", "device_to_robot_latency_us"}) {
     // An object {p50, p99, max} once a set-point was echoed; null when the run never streamed.
@@ -297,6 +303,7 @@ TEST(DemoCli, TheScriptTransportHasNoEchoAndThePapersControllerCannotUseTheProgr
   EXPECT_TRUE(j["setpoint_age_us"].is_null());
   EXPECT_TRUE(j["device_to_robot_breakdown_us"].is_null());
   EXPECT_TRUE(j["robot_cycles_without_setpoint"].is_null());
+  EXPECT_TRUE(j["without_setpoint_causes"].is_null());
   const auto paper = run_cli("demo --duration 1 --controller paper --transport program");
   EXPECT_EQ(paper.status, 2);
   EXPECT_NE(paper.err.find("--transport: robot.transport: program does not stream the paper controller"),

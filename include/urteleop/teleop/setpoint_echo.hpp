@@ -12,9 +12,18 @@
 
 namespace urteleop::teleop {
 
+/// Why the program ran a cycle without a fresh set-point, judged from the package before the
+/// one that reported it: the state the set-point should have answered.
+struct MissedSetpointCauses {
+  std::uint64_t state_late{0};        // that state came over half a cycle late, or never came
+  std::uint64_t answer_not_taken{0};  // answered within half a cycle of when it was due; still missed
+  std::uint64_t answer_late{0};       // answered later, or not at all: the client's share
+};
+
 struct SetpointEchoFigures {
   std::uint64_t robot_cycles{0};                   // state packages with the program streaming
   std::uint64_t robot_cycles_without_setpoint{0};  // of those: the program extrapolated
+  MissedSetpointCauses without_setpoint_causes{};  // the same cycles, by cause
   runtime::TimingSummary setpoint_age{};           // send returned -> first package showing it applied
   runtime::TimingSummary device_to_robot{};        // device sample produced -> that package
   /// Where device -> robot goes, per set-point sent from a fresh sample (docs/PERFORMANCE.md):
@@ -56,7 +65,14 @@ class SetpointEcho {
   };
   static constexpr std::size_t kRing = 256;  // set-points in flight; far more than a few cycles
   std::array<Sent, kRing> ring_{};
+  void judge_miss(const ur::RobotState& state) noexcept;
+  std::int64_t first_answer_after(std::int64_t received_ns) const noexcept;
+
   std::uint64_t last_state_{0};
+  std::int32_t last_sent_{0};
+  bool any_sent_{false};
+  std::int64_t period_ns_{0};  // least controller-clock step between packages: the controller's cycle
+  MissedSetpointCauses causes_{};
   std::int32_t last_applied_{0};
   std::uint64_t robot_cycles_{0};
   std::uint64_t without_setpoint_{0};

@@ -24,6 +24,10 @@ struct RobotState {
   double controller_time_s{0};      // controller's own clock (uptime)
   std::int64_t receive_time_ns{0};  // local CLOCK_MONOTONIC when the packet was complete
   std::uint64_t sequence{0};        // 1, 2, 3, ... over the client's lifetime (0: no state yet)
+  // The package received before this one (0: none), read or not: whoever judges a missed
+  // controller cycle needs when the state it should have answered came.
+  std::int64_t previous_receive_time_ns{0};
+  double previous_controller_time_s{0};
   // Program transport only (ur/control_program.hpp), from the program's output registers: the
   // set-point sequence it applied this cycle and its ur::ProgramStatus code (0 otherwise).
   std::int32_t applied_sequence{0};
