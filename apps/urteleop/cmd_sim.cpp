@@ -214,9 +214,9 @@ int run_sim(const SimOptions& options) {
   }
   server.stop();
   const sim::ServerStats stats = server.stats();
-  std::fprintf(stderr, "sim: stopped after %llu cycles (%llu overruns), %llu scripts received\n",
+  std::fprintf(stderr, "sim: stopped after %llu cycles (%llu overruns, at most %.1f ms behind), %llu scripts received\n",
                static_cast<unsigned long long>(stats.cycles), static_cast<unsigned long long>(stats.overruns),
-               static_cast<unsigned long long>(stats.scripts_received));
+               stats.longest_wake_delay_s * 1e3, static_cast<unsigned long long>(stats.scripts_received));
   return exit_ok;
 }
 

@@ -54,7 +54,9 @@ TEST(CliSim, RealtimeSaysWhatItsThreadsGotAndRuns) {
   const std::regex said{
       R"(sim: realtime: cycle thread (SCHED_FIFO 80|SCHED_OTHER \(SCHED_FIFO refused\): refused \(.+\)), I/O thread SCHED_FIFO (79|refused \(.+\))\n)"};
   EXPECT_TRUE(std::regex_search(r.err, said)) << r.err;
-  EXPECT_NE(r.err.find("sim: stopped after"), std::string::npos) << r.err;
+  // Its own account at the end: cycles, backlogs made up, the furthest it fell behind.
+  const std::regex stopped{R"(sim: stopped after \d+ cycles \(\d+ overruns, at most \d+\.\d ms behind\), \d+ scripts received\n)"};
+  EXPECT_TRUE(std::regex_search(r.err, stopped)) << r.err;
   EXPECT_EQ(run_cli("sim --series e " + kEphemeral + " --duration 0.2").err.find("sim: realtime:"), std::string::npos);
 }
 

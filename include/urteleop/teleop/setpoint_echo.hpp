@@ -64,10 +64,11 @@ class SetpointEcho {
     std::int64_t sample_ns{0};
   };
   static constexpr std::size_t kRing = 256;  // set-points in flight; far more than a few cycles
-  std::array<Sent, kRing> ring_{};
+
   void judge_miss(const ur::RobotState& state) noexcept;
   std::int64_t first_answer_after(std::int64_t received_ns) const noexcept;
 
+  std::array<Sent, kRing> ring_{};
   std::uint64_t last_state_{0};
   std::int32_t last_sent_{0};
   bool any_sent_{false};

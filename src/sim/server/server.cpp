@@ -63,6 +63,7 @@ runtime::CyclicThreadConfig cycle_thread_config(double cycle_s, int fifo_priorit
   c.max_catch_up = kMaxCatchUpSteps;
   return c;
 }
+
 // ROBOT_STATE on primary/secondary at 10 Hz.
 constexpr double kRobotStatePeriod_s = 0.1;
 // The received-script log (SimServer::received_scripts) keeps the newest scripts up to both
@@ -792,6 +793,7 @@ ServerStats SimServer::stats() const {
   s.accept_failures = i.accept_failures_.load(std::memory_order_relaxed);
   s.longest_cycle_cpu_s = runtime::ns_to_s(i.longest_cycle_cpu_ns_.load(std::memory_order_relaxed));
   const runtime::CyclicThreadReport cycle = i.cycle_thread_.report();
+  s.longest_wake_delay_s = std::max(0.0, cycle.wake_latency.max_s);
   s.cycle_scheduling = cycle.scheduling;
   s.cycle_scheduling_error = cycle.scheduling_error;
   s.io_scheduling_error = i.io_scheduling_error_.load(std::memory_order_relaxed);

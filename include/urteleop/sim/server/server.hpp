@@ -70,6 +70,9 @@ struct ServerStats {
   /// The most CPU time one cycle took on the cycle thread (its own thread CPU clock, so that
   /// preemption by a loaded machine does not count): what the cycle itself costs.
   double longest_cycle_cpu_s{0.0};
+  /// The furthest a cycle started behind its deadline (s): how long the host stalled the
+  /// simulated controller at worst, a backlog being made up included (a real controller: 0).
+  double longest_wake_delay_s{0.0};
   std::array<PortStats, kServerPortCount> ports{};
   /// What the cycle thread got ("SCHED_OTHER", "SCHED_FIFO", "SCHED_OTHER (SCHED_FIFO refused)";
   /// "not started" before its first cycle) and the I/O thread's errno when its FIFO request was
