@@ -265,6 +265,7 @@ struct RobotClient::Impl {
   // The newest controller time published on this connection; NaN until the first packet.
   double newest_controller_time_s{std::numeric_limits<double>::quiet_NaN()};
   double previous_controller_time_s{0};  // of the last package published (RobotState::previous_*)
+  RobotState send_state{};  // send()'s last consistent read of the box (control thread only)
   StreamFramer script_framer{StreamFramer::Protocol::primary};  // robot messages on the script port
   // RTDE session (I/O thread).
   enum class RtdePhase : std::uint8_t { version, setup, setup_inputs, start, streaming };
@@ -887,11 +888,14 @@ SendResult RobotClient::send(const Command& command) noexcept {
     if (const auto error = to_setpoint(command, d.next_sequence, setpoint)) {
       return {SendStatus::invalid_command, *error, 0};
     }
+    // A read torn throughout (the I/O thread preempted while publishing, seen under TSan) is
+    // not a lost connection: the program's state from the last good read decides then.
     RobotState newest;
-    if (d.box.read(newest) == 0 || !d.has_state.load(std::memory_order_acquire)) {
+    if (d.box.read(newest) != 0) d.send_state = newest;
+    if (!d.has_state.load(std::memory_order_acquire) || d.send_state.sequence == 0) {
       return {SendStatus::not_connected, {}, 0};
     }
-    if (!program_ready(newest)) return {SendStatus::program_not_running, {}, 0};
+    if (!program_ready(d.send_state)) return {SendStatus::program_not_running, {}, 0};
     const SendResult result = d.write_setpoint(setpoint);
     if (result.ok()) (void)d.take_sequence();
     return result;

@@ -67,7 +67,8 @@ struct ProgramStreamer {
       if (!next_state()) return false;
       const ur::SendResult sent = client.send(command);
       if (!sent.ok()) {
-        ADD_FAILURE() << "send: " << ur::to_string(sent.status) << " at cycle " << i;
+        ADD_FAILURE() << "send: " << ur::to_string(sent.status) << " at cycle " << i << " (last error: "
+                      << client.status().last_error_text() << ")";
         return false;
       }
     }
